@@ -1,0 +1,86 @@
+cmake_minimum_required(VERSION 3.25)
+project(edac VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+# EDAC_NATIVE=ON compiles our own loops for this machine's vector units (AVX-512 here).
+# OFF gives a portable x86-64-v3 (AVX2) build. GEMMs go through oneDNN, which picks its
+# kernels at run time either way.
+option(EDAC_NATIVE "Optimise for the build machine's CPU" ON)
+option(EDAC_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(EDAC_WERROR "Treat warnings as errors" OFF)
+
+find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED)        # oneDNN's threading runtime; we pin it to 1 thread per worker
+find_package(GTest REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_library(DNNL_LIBRARY NAMES dnnl REQUIRED)
+find_path(DNNL_INCLUDE_DIR NAMES oneapi/dnnl/dnnl.h REQUIRED)
+
+set(EDAC_WARNINGS -Wall -Wextra -Wshadow -Wnon-virtual-dtor -Wcast-align -Woverloaded-virtual -Wnull-dereference)
+if(EDAC_WERROR)
+  list(APPEND EDAC_WARNINGS -Werror)
+endif()
+
+if(EDAC_NATIVE)
+  set(EDAC_ARCH_FLAGS -march=native)
+else()
+  set(EDAC_ARCH_FLAGS -march=x86-64-v3)
+endif()
+
+if(EDAC_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# The engine: every layer below the command line.
+add_library(edac_engine STATIC
+  src/core/error.cpp
+  src/core/rng.cpp
+  src/core/thread_pool.cpp
+  src/nn/gemm.cpp
+  src/nn/mlp.cpp
+  src/nn/actor.cpp
+  src/nn/critic_ensemble.cpp
+  src/nn/adam.cpp
+  src/algo/reduction.cpp
+  src/algo/sac_n.cpp
+  src/bench/update_bench.cpp
+)
+target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${DNNL_INCLUDE_DIR})
+target_compile_options(edac_engine PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
+target_link_libraries(edac_engine PUBLIC ${DNNL_LIBRARY} OpenMP::OpenMP_CXX Threads::Threads nlohmann_json::nlohmann_json)
+target_compile_definitions(edac_engine PUBLIC EDAC_VERSION="${PROJECT_VERSION}")
+
+add_executable(edac src/cli/main.cpp)
+target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
+target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11)
+
+enable_testing()
+add_executable(edac_tests
+  tests/test_main.cpp
+  tests/test_rng.cpp
+  tests/test_kernels.cpp
+  tests/test_gradients.cpp
+  tests/test_reduction.cpp
+  tests/test_learning.cpp
+  tests/test_determinism.cpp
+  tests/test_bad_input.cpp
+)
+target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
+target_link_libraries(edac_tests PRIVATE edac_engine GTest::gtest)
+include(GoogleTest)
+gtest_discover_tests(edac_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The command line itself, exercised as a user would run it.
+add_test(NAME cli_bench_update_json COMMAND ${CMAKE_COMMAND}
+  -DEDAC=$<TARGET_FILE:edac> -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_bench_update.cmake)
+add_test(NAME cli_bad_flag COMMAND ${CMAKE_COMMAND}
+  -DEDAC=$<TARGET_FILE:edac> -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_bad_flag.cmake)

@@ -1,0 +1,98 @@
+#include "core/thread_pool.h"
+
+#include <sched.h>
+
+#include "core/error.h"
+
+namespace edac {
+
+int available_cores() {
+  cpu_set_t set;
+  if (sched_getaffinity(0, sizeof(set), &set) == 0) return CPU_COUNT(&set);
+  const unsigned n = std::thread::hardware_concurrency();
+  return n == 0 ? 1 : static_cast<int>(n);
+}
+
+ThreadPool::ThreadPool(int num_threads, const std::function<void()>& on_thread_start) {
+  require(num_threads >= 1, "threads must be at least 1 (got " + std::to_string(num_threads) + ")");
+  if (on_thread_start) on_thread_start();
+  std::atomic<int> started{0};
+  for (int t = 1; t < num_threads; ++t) {
+    workers_.emplace_back([this, t, on_thread_start, &started] {
+      if (on_thread_start) on_thread_start();
+      started.fetch_add(1);
+      worker_loop(t);
+    });
+  }
+  // Wait so `on_thread_start` never outlives the constructor's copy of it.
+  while (started.load() < num_threads - 1) std::this_thread::yield();
+}
+
+ThreadPool::~ThreadPool() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  for (auto& w : workers_) w.join();
+}
+
+void ThreadPool::work_on_current_job(int thread_index) {
+  for (;;) {
+    const std::size_t i = next_task_.fetch_add(1);
+    if (i >= job_count_) break;
+    try {
+      (*job_)(i, thread_index);
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!first_error_) first_error_ = std::current_exception();
+    }
+  }
+}
+
+void ThreadPool::worker_loop(int thread_index) {
+  std::size_t seen_generation = 0;
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait(lock, [&] { return stopping_ || generation_ != seen_generation; });
+      if (stopping_) return;
+      seen_generation = generation_;
+    }
+    work_on_current_job(thread_index);
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (--busy_workers_ == 0) done_.notify_one();
+    }
+  }
+}
+
+void ThreadPool::run(std::size_t count, const std::function<void(std::size_t, int)>& task) {
+  if (count == 0) return;
+  if (workers_.empty() || count == 1) {
+    for (std::size_t i = 0; i < count; ++i) task(i, 0);
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    job_ = &task;
+    job_count_ = count;
+    next_task_.store(0);
+    first_error_ = nullptr;
+    busy_workers_ = static_cast<int>(workers_.size());
+    ++generation_;
+  }
+  wake_.notify_all();
+  work_on_current_job(0);
+  std::exception_ptr error;
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [&] { return busy_workers_ == 0; });
+    job_ = nullptr;
+    error = first_error_;
+    first_error_ = nullptr;
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+}  // namespace edac

@@ -1,0 +1,52 @@
+// A persistent pool of worker threads that runs `count` independent tasks and waits.
+// Tasks are claimed dynamically, so results must not depend on which thread runs a task:
+// callers give each task its own output and reduce in a fixed order afterwards.
+#pragma once
+#include <atomic>
+#include <condition_variable>
+#include <cstddef>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace edac {
+
+class ThreadPool {
+ public:
+  // `num_threads` counts the calling thread, which also runs tasks. `on_thread_start` runs
+  // once on every thread of the pool (the caller included), e.g. to pin a library's own
+  // threading to one thread per worker.
+  explicit ThreadPool(int num_threads, const std::function<void()>& on_thread_start = {});
+  ~ThreadPool();
+  ThreadPool(const ThreadPool&) = delete;
+  ThreadPool& operator=(const ThreadPool&) = delete;
+
+  int num_threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  // Runs task(i, thread_index) for i in [0, count); thread_index in [0, num_threads()).
+  // Rethrows the first exception a task threw, after all tasks have finished.
+  void run(std::size_t count, const std::function<void(std::size_t task, int thread_index)>& task);
+
+ private:
+  void worker_loop(int thread_index);
+  void work_on_current_job(int thread_index);
+
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  std::condition_variable done_;
+  const std::function<void(std::size_t, int)>* job_ = nullptr;
+  std::size_t job_count_ = 0;
+  std::atomic<std::size_t> next_task_{0};
+  std::size_t generation_ = 0;
+  int busy_workers_ = 0;
+  bool stopping_ = false;
+  std::exception_ptr first_error_;
+};
+
+// Hardware threads available to this process.
+int available_cores();
+
+}  // namespace edac
