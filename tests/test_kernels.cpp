@@ -1,1 +1,142 @@
+// Kernel-level checks against independent plain-loop computations.
 #include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/rng.h"
+#include "nn/critic_ensemble.h"
+#include "nn/gemm.h"
+#include "nn/mlp.h"
+
+namespace edac {
+namespace {
+
+TEST(Gemm, OneDnnMatchesReferenceForEveryTransposeAndAccumulation) {
+  Rng rng(5, "gemm");
+  const int M = 37, N = 29, K = 53, pad = 3;
+  for (int ta = 0; ta < 2; ++ta)
+    for (int tb = 0; tb < 2; ++tb)
+      for (float beta : {0.0f, 1.0f}) {
+        const int lda = (ta ? M : K) + pad, ldb = (tb ? K : N) + pad, ldc = N + pad;
+        std::vector<float> A((ta ? K : M) * lda), Bm((tb ? N : K) * ldb), C(M * ldc);
+        for (auto& x : A) x = float(rng.uniform(-1, 1));
+        for (auto& x : Bm) x = float(rng.uniform(-1, 1));
+        for (auto& x : C) x = float(rng.uniform(-1, 1));
+        std::vector<double> Ad(A.begin(), A.end()), Bd(Bm.begin(), Bm.end()), Cd(C.begin(), C.end());
+        nn::gemm(ta, tb, M, N, K, 0.5f, A.data(), lda, Bm.data(), ldb, beta, C.data(), ldc);
+        nn::gemm(bool(ta), bool(tb), M, N, K, 0.5, Ad.data(), lda, Bd.data(), ldb, double(beta), Cd.data(), ldc);
+        for (int i = 0; i < M; ++i)
+          for (int j = 0; j < N; ++j)
+            ASSERT_NEAR(C[i * ldc + j], Cd[i * ldc + j], 1e-5) << "ta " << ta << " tb " << tb << " beta " << beta;
+      }
+}
+
+// An independent forward of one MLP row: plain loops over the stored layout.
+double reference_forward(const nn::MlpShape& s, const std::vector<double>& p, const std::vector<double>& x) {
+  std::vector<double> h = x;
+  for (int l = 0; l < s.num_layers(); ++l) {
+    std::vector<double> z(s.sizes[l + 1]);
+    for (int j = 0; j < s.sizes[l + 1]; ++j) {
+      double acc = p[s.bias_offset[l] + j];
+      for (int i = 0; i < s.sizes[l]; ++i) acc += h[i] * p[s.weight_offset[l] + i * s.sizes[l + 1] + j];
+      z[j] = (l < s.num_hidden() && acc < 0) ? 0.0 : acc;
+    }
+    h = z;
+  }
+  return h[0];
+}
+
+TEST(Mlp, ForwardMatchesPlainLoops) {
+  nn::MlpShape s({5, 8, 7, 1});
+  Rng rng(2, "mlp");
+  std::vector<double> p(s.num_params);
+  for (auto& v : p) v = rng.uniform(-0.7, 0.7);
+  const int B = 9;
+  std::vector<double> x(B * 5), out(B);
+  for (auto& v : x) v = rng.uniform(-1, 1);
+  nn::LayerBuffers<double> hidden(s, B);
+  nn::mlp_forward(s, p.data(), B, x.data(), 5, hidden.layers(), out.data());
+  for (int b = 0; b < B; ++b)
+    EXPECT_NEAR(out[b], reference_forward(s, p, std::vector<double>(x.begin() + b * 5, x.begin() + b * 5 + 5)), 1e-13);
+}
+
+TEST(Mlp, TangentIsTheDirectionalDerivativeAlongTheActionColumns) {
+  // φ = w_oᵀ ḣ_L from a tangent [0; r] equals r · ∂Q/∂a and the finite difference of Q
+  // along [0; r]: the identity EDAC's exact double backward rests on.
+  nn::MlpShape s({6, 9, 8, 7, 1});
+  const int obs = 4, A = 2, B = 6;
+  Rng rng(8, "tangent");
+  std::vector<double> p(s.num_params);
+  for (auto& v : p) v = rng.uniform(-0.6, 0.6);
+  std::vector<double> x(B * 6), r(B * A), q(B), dq(B * A);
+  for (auto& v : x) v = rng.uniform(-1, 1);
+  for (auto& v : r) v = rng.uniform(-1, 1);
+  nn::LayerBuffers<double> hidden(s, B), delta(s, B), tangent(s, B);
+  nn::mlp_forward(s, p.data(), B, x.data(), 6, hidden.layers(), q.data());
+  nn::mlp_backward_deltas(s, p.data(), B, hidden.layers(), static_cast<const double*>(nullptr), delta.layers());
+  nn::mlp_input_gradient(s, p.data(), B, delta.layer(0), obs, A, dq.data(), A);
+  nn::mlp_tangent_forward(s, p.data(), B, r.data(), A, obs, A, hidden.layers(), tangent.layers());
+  const double* w_out = p.data() + s.weight_offset[3];
+  for (int b = 0; b < B; ++b) {
+    double phi = 0;
+    for (int k = 0; k < 7; ++k) phi += w_out[k] * tangent.layer(2)[b * 7 + k];
+    double dot = 0;
+    for (int k = 0; k < A; ++k) dot += r[b * A + k] * dq[b * A + k];
+    std::vector<double> xp(x.begin() + b * 6, x.begin() + b * 6 + 6), xm = xp;
+    const double h = 1e-6;
+    for (int k = 0; k < A; ++k) {
+      xp[obs + k] += h * r[b * A + k];
+      xm[obs + k] -= h * r[b * A + k];
+    }
+    const double fd = (reference_forward(s, p, xp) - reference_forward(s, p, xm)) / (2 * h);
+    EXPECT_NEAR(phi, dot, 1e-13);
+    EXPECT_NEAR(phi, fd, 1e-8);
+  }
+}
+
+TEST(Diversity, LossMatchesPairwiseCosineDefinition) {
+  // Independent O(N²) form: mean_b 1/(N−1) Σ_{i≠j} cos(g_i, g_j), with ĝ = g/(‖g‖+eps).
+  const int N = 4, B = 3, A = 3;
+  Rng rng(4, "div");
+  std::vector<std::vector<double>> g(N, std::vector<double>(B * A));
+  for (auto& gi : g)
+    for (auto& v : gi) v = rng.uniform(-1, 1);
+  std::vector<const double*> ptr;
+  for (auto& gi : g) ptr.push_back(gi.data());
+  double cosine = 0;
+  const double loss = nn::gradient_diversity_loss(N, B, A, ptr.data(), 1e-10, static_cast<double* const*>(nullptr), &cosine);
+  double expected = 0;
+  for (int b = 0; b < B; ++b)
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j) {
+        if (i == j) continue;
+        double dot = 0, ni = 0, nj = 0;
+        for (int k = 0; k < A; ++k) {
+          dot += g[i][b * A + k] * g[j][b * A + k];
+          ni += g[i][b * A + k] * g[i][b * A + k];
+          nj += g[j][b * A + k] * g[j][b * A + k];
+        }
+        expected += dot / ((std::sqrt(ni) + 1e-10) * (std::sqrt(nj) + 1e-10)) / (N - 1);
+      }
+  expected /= B;
+  EXPECT_NEAR(loss, expected, 1e-14);
+  EXPECT_NEAR(cosine, expected / N, 1e-14);
+
+  // All gradients parallel: L = N (the maximum); a zero gradient gives finite values.
+  for (auto& gi : g)
+    for (int b = 0; b < B; ++b)
+      for (int k = 0; k < A; ++k) gi[b * A + k] = (k + 1) * (b + 1.0);
+  EXPECT_NEAR(nn::gradient_diversity_loss(N, B, A, ptr.data(), 1e-10, static_cast<double* const*>(nullptr), &cosine),
+              double(N), 1e-9);
+  std::fill(g[0].begin(), g[0].end(), 0.0);
+  std::vector<std::vector<double>> r(N, std::vector<double>(B * A));
+  std::vector<double*> rp;
+  for (auto& ri : r) rp.push_back(ri.data());
+  const double l0 = nn::gradient_diversity_loss(N, B, A, ptr.data(), 1e-10, rp.data(), &cosine);
+  EXPECT_TRUE(std::isfinite(l0));
+  for (auto& ri : r)
+    for (double v : ri) EXPECT_TRUE(std::isfinite(v));
+}
+
+}  // namespace
+}  // namespace edac
