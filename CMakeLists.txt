@@ -34,6 +34,9 @@ if(EDAC_NATIVE)
 else()
   set(EDAC_ARCH_FLAGS -march=x86-64-v3)
 endif()
+# Nothing reads errno after maths calls; without this, sqrt's errno branch blocks vectorisation
+# of the optimiser loops.
+list(APPEND EDAC_ARCH_FLAGS -fno-math-errno)
 
 if(EDAC_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -1,6 +1,9 @@
 #include "nn/adam.h"
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
 
 namespace edac::nn {
 
@@ -51,10 +54,17 @@ void adam_update_with_polyak(const AdamConfig& config, const AdamStepScalars& sc
 
 template <class T>
 bool all_finite(std::size_t n, const T* values) {
-  // Summing 0·x keeps the loop branch-free; it is NaN exactly when some x is NaN or ±inf.
-  T acc = 0;
-  for (std::size_t i = 0; i < n; ++i) acc += values[i] * T(0);
-  return acc == T(0);
+  // A value is NaN or ±inf exactly when its exponent bits are all ones; an OR over integer
+  // tests vectorises (a floating-point sum would not, without reassociation).
+  using Bits = std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>;
+  constexpr Bits exponent = sizeof(T) == 4 ? Bits(0x7f800000u) : Bits(0x7ff0000000000000ull);
+  Bits bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    Bits bits;
+    std::memcpy(&bits, values + i, sizeof(T));
+    bad |= Bits((bits & exponent) == exponent);
+  }
+  return bad == 0;
 }
 
 template void adam_update<float>(const AdamConfig&, const AdamStepScalars&, std::size_t, float*, const float*,

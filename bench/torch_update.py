@@ -1,0 +1,171 @@
+#!/usr/bin/python3
+"""The same SAC-N / EDAC update as `edac bench update`, in PyTorch, for a side-by-side timing.
+
+Written for this comparison (not copied from any project): ensemble critics as batched
+matmuls over [N, in, out] weights, a tanh-Gaussian actor with separate heads, the official
+update order (all losses from the start-of-step parameters, then alpha -> actor -> critics ->
+Polyak), and the EDAC term through autograd's double backward (create_graph=True) on the
+dataset actions. To give PyTorch its best case, the TD loss and the diversity term share one
+critic forward (the official code runs two).
+
+Needs Debian's python3-torch (optional; never used by the tests or CI).
+Usage: torch_update.py --num-critics 10 --eta 1 --batch 256 [--hidden 256,256,256]
+                       [--obs-dim 17 --act-dim 6] [--threads 2] [--seconds 10] [--json]
+"""
+import argparse
+import json
+import math
+import time
+
+import torch
+from torch import nn
+
+
+class EnsembleLinear(nn.Module):
+    def __init__(self, n, fan_in, fan_out, bound, bias_value=None):
+        super().__init__()
+        self.weight = nn.Parameter(torch.empty(n, fan_in, fan_out).uniform_(-bound, bound))
+        b = torch.empty(n, 1, fan_out)
+        b.fill_(bias_value) if bias_value is not None else b.uniform_(-bound, bound)
+        self.bias = nn.Parameter(b)
+
+    def forward(self, x):  # x: [N, B, in]
+        return torch.baddbmm(self.bias, x, self.weight)
+
+
+class Critics(nn.Module):
+    def __init__(self, n, obs_dim, act_dim, hidden):
+        super().__init__()
+        sizes = [obs_dim + act_dim] + hidden
+        self.hidden = nn.ModuleList(
+            EnsembleLinear(n, i, o, 1 / math.sqrt(i), 0.1) for i, o in zip(sizes[:-1], sizes[1:]))
+        self.out = EnsembleLinear(n, sizes[-1], 1, 3e-3)
+        self.n = n
+
+    def forward(self, obs, act):  # -> [N, B]
+        x = torch.cat([obs, act], dim=-1)
+        x = x.unsqueeze(0).expand(self.n, -1, -1) if x.dim() == 2 else x
+        for layer in self.hidden:
+            x = torch.relu(layer(x))
+        return self.out(x).squeeze(-1)
+
+
+class Actor(nn.Module):
+    def __init__(self, obs_dim, act_dim, hidden):
+        super().__init__()
+        sizes = [obs_dim] + hidden
+        self.trunk = nn.ModuleList(nn.Linear(i, o) for i, o in zip(sizes[:-1], sizes[1:]))
+        for layer in self.trunk:
+            nn.init.uniform_(layer.weight, -1 / math.sqrt(layer.out_features), 1 / math.sqrt(layer.out_features))
+            nn.init.constant_(layer.bias, 0.1)
+        self.mu = nn.Linear(sizes[-1], act_dim)
+        self.log_std = nn.Linear(sizes[-1], act_dim)
+        for head in (self.mu, self.log_std):
+            nn.init.uniform_(head.weight, -1e-3, 1e-3)
+            nn.init.uniform_(head.bias, -1e-3, 1e-3)
+
+    def forward(self, obs):
+        h = obs
+        for layer in self.trunk:
+            h = torch.relu(layer(h))
+        mu = self.mu(h)
+        std = torch.exp(torch.clamp(self.log_std(h), -5, 2))
+        u = mu + std * torch.randn_like(mu)
+        t = torch.tanh(u)
+        log_prob = torch.distributions.Normal(mu, std).log_prob(u).sum(-1)
+        log_prob = log_prob - torch.log(1 - t.pow(2) + 1e-6).sum(-1)
+        return t, log_prob
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--num-critics", type=int, default=10)
+    p.add_argument("--eta", type=float, default=1.0)
+    p.add_argument("--batch", type=int, default=256)
+    p.add_argument("--hidden", default="256,256,256")
+    p.add_argument("--obs-dim", type=int, default=17)
+    p.add_argument("--act-dim", type=int, default=6)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--seconds", type=float, default=10.0)
+    p.add_argument("--json", action="store_true")
+    a = p.parse_args()
+    torch.set_num_threads(a.threads)
+    torch.manual_seed(0)
+    hidden = [int(h) for h in a.hidden.split(",")]
+    N, B, A = a.num_critics, a.batch, a.act_dim
+
+    actor = Actor(a.obs_dim, A, hidden)
+    critics = Critics(N, a.obs_dim, A, hidden)
+    targets = Critics(N, a.obs_dim, A, hidden)
+    targets.load_state_dict(critics.state_dict())
+    for q in targets.parameters():
+        q.requires_grad_(False)
+    log_alpha = torch.zeros((), requires_grad=True)
+    actor_opt = torch.optim.Adam(actor.parameters(), lr=3e-4)
+    critic_opt = torch.optim.Adam(critics.parameters(), lr=3e-4)
+    alpha_opt = torch.optim.Adam([log_alpha], lr=3e-4)
+    gamma, tau, target_entropy = 0.99, 5e-3, -float(A)
+
+    rows = max(4 * B, 50000)
+    data = {
+        "obs": torch.rand(rows, a.obs_dim) * 2 - 1,
+        "act": torch.rand(rows, A) * 2 - 1,
+        "rew": torch.rand(rows) * 2 - 1,
+        "next": torch.rand(rows, a.obs_dim) * 2 - 1,
+        "done": (torch.arange(rows) % 100 == 0).float(),
+    }
+
+    def update():
+        idx = torch.randint(0, rows, (B,))
+        s, act, r, s2, d = (data[k][idx] for k in ("obs", "act", "rew", "next", "done"))
+        alpha = log_alpha.exp().detach()
+        # All losses from the start-of-step parameters.
+        pi, log_pi = actor(s)
+        alpha_loss = -(log_alpha * (log_pi.detach() + target_entropy)).mean()
+        actor_loss = (alpha * log_pi - critics(s, pi).min(0).values).mean()
+        with torch.no_grad():
+            a2, log_pi2 = actor(s2)
+            y = r + gamma * (1 - d) * (targets(s2, a2).min(0).values - alpha * log_pi2)
+        act_n = act.unsqueeze(0).expand(N, -1, -1).clone().requires_grad_(a.eta > 0)
+        q = critics(s.unsqueeze(0).expand(N, -1, -1), act_n)
+        critic_loss = ((q - y) ** 2).mean(1).sum()
+        if a.eta > 0:
+            g, = torch.autograd.grad(q.sum(), act_n, create_graph=True)
+            g = g / (g.norm(dim=-1, keepdim=True) + 1e-10)
+            g = g.transpose(0, 1)  # [B, N, A]
+            cos = torch.bmm(g, g.transpose(1, 2))
+            mask = 1 - torch.eye(N).unsqueeze(0)
+            critic_loss = critic_loss + a.eta * ((cos * mask).sum((1, 2)) / (N - 1)).mean()
+        alpha_opt.zero_grad()
+        alpha_loss.backward()
+        alpha_opt.step()
+        actor_opt.zero_grad()
+        actor_loss.backward()
+        actor_opt.step()
+        critic_opt.zero_grad()  # also drops what the actor loss put into the critics
+        critic_loss.backward()
+        critic_opt.step()
+        with torch.no_grad():
+            for t, c in zip(targets.parameters(), critics.parameters()):
+                t.mul_(1 - tau).add_(c, alpha=tau)
+
+    for _ in range(3):
+        update()
+    start, n = time.perf_counter(), 0
+    while True:
+        update()
+        n += 1
+        elapsed = time.perf_counter() - start
+        if elapsed >= a.seconds and n >= 3:
+            break
+    result = {"updates_per_s": n / elapsed, "updates": n, "seconds": elapsed, "threads": a.threads,
+              "torch": torch.__version__}
+    if a.json:
+        print(json.dumps(result))
+    else:
+        print(f"PyTorch {torch.__version__}: {n / elapsed:.2f} updates/s ({n} updates in {elapsed:.1f} s, "
+              f"{a.threads} threads)")
+
+
+if __name__ == "__main__":
+    main()
