@@ -91,14 +91,6 @@ float policy_action(const algo::SacN<float>& l, float s) {
 const float kStates[] = {-0.8f, -0.3f, 0.0f, 0.4f, 0.9f};
 const float kOodActions[] = {-0.9f, -0.6f, -0.3f, 0.0f, 0.8f, 0.9f, 0.97f};  // ≥ 0.4 from the data
 
-// Highest Q (min over the ensemble) over out-of-distribution actions and states.
-float max_ood_q(const algo::SacN<float>& l) {
-  float m = -1e9f;
-  for (float s : kStates)
-    for (float a : kOodActions) m = std::max(m, q_min(l, s, a));
-  return m;
-}
-
 // Mean over states and out-of-distribution actions of Q_min − Q*, with Q* = −1 + γ/(1−γ)
 // there (one off-data step, then the in-data optimum, whose reward is 1, for ever).
 double mean_ood_overestimation(const algo::SacN<float>& l, double gamma) {

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The test command of README.md: installs what is missing, builds, and runs every test
+# (unit, gradient checks, learning, command line) through CTest.
+#   scripts/test.sh              release build in build/
+#   scripts/test.sh --sanitize   AddressSanitizer + UndefinedBehaviorSanitizer build in build-sanitize/
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if [ "${1:-}" = "--sanitize" ]; then
+  scripts/setup.sh --no-build
+  cmake -S . -B build-sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DEDAC_SANITIZE=ON -DEDAC_WERROR=ON
+  cmake --build build-sanitize
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+    ctest --test-dir build-sanitize --output-on-failure -j2
+else
+  scripts/setup.sh --no-build
+  cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DEDAC_WERROR=ON
+  cmake --build build
+  ctest --test-dir build --output-on-failure -j2
+fi
