@@ -57,11 +57,18 @@ void dense_forward(int B, int in, int out, const T* x, int ldx, const T* W, cons
     }
     return;
   }
-  for (int r = 0; r < B; ++r) std::copy(b, b + out, y + static_cast<std::size_t>(r) * out);
-  gemm(false, false, B, out, in, T(1), x, ldx, W, out, T(1), y, out);
-  if (relu) {
-    const std::size_t n = static_cast<std::size_t>(B) * out;
-    for (std::size_t i = 0; i < n; ++i) y[i] = y[i] > T(0) ? y[i] : T(0);
+  // GEMM into y, then bias and ReLU in one pass over it.
+  gemm(false, false, B, out, in, T(1), x, ldx, W, out, T(0), y, out);
+  for (int r = 0; r < B; ++r) {
+    T* yr = y + static_cast<std::size_t>(r) * out;
+    if (relu) {
+      for (int j = 0; j < out; ++j) {
+        const T v = yr[j] + b[j];
+        yr[j] = v > T(0) ? v : T(0);
+      }
+    } else {
+      for (int j = 0; j < out; ++j) yr[j] += b[j];
+    }
   }
 }
 
