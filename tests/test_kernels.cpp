@@ -2,8 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "core/rng.h"
+#include "nn/adam.h"
 #include "nn/critic_ensemble.h"
 #include "nn/gemm.h"
 #include "nn/mlp.h"
@@ -136,6 +138,47 @@ TEST(Diversity, LossMatchesPairwiseCosineDefinition) {
   EXPECT_TRUE(std::isfinite(l0));
   for (auto& ri : r)
     for (double v : ri) EXPECT_TRUE(std::isfinite(v));
+}
+
+}  // namespace
+}  // namespace edac
+
+namespace edac {
+namespace {
+
+TEST(Adam, MatchesPyTorchFormulaStepByStepAndPolyakFollows) {
+  // torch.optim.Adam, recomputed by hand: m, v moments; p -= lr/(1−β1^t) · m / (√v/√(1−β2^t) + eps).
+  const nn::AdamConfig cfg{1e-2, 0.9, 0.999, 1e-8};
+  double p = 0.5, target = 0.5, m = 0, v = 0;
+  double ref_p = 0.5, ref_m = 0, ref_v = 0, ref_target = 0.5;
+  const double grads[] = {0.3, -1.2, 0.05, 2.0};
+  for (int t = 1; t <= 4; ++t) {
+    const double g = grads[t - 1];
+    nn::adam_update_with_polyak(cfg, nn::adam_step_scalars(cfg, t), 1, &p, &g, &m, &v, &target, 0.005);
+    ref_m = 0.9 * ref_m + 0.1 * g;
+    ref_v = 0.999 * ref_v + 0.001 * g * g;
+    const double denom = std::sqrt(ref_v) / std::sqrt(1 - std::pow(0.999, t)) + 1e-8;
+    ref_p -= 1e-2 / (1 - std::pow(0.9, t)) * ref_m / denom;
+    ref_target = 0.995 * ref_target + 0.005 * ref_p;
+    EXPECT_NEAR(p, ref_p, 1e-15) << "step " << t;
+    EXPECT_NEAR(target, ref_target, 1e-15) << "step " << t;
+  }
+  // The first step moves by lr·sign(g) (up to eps): Adam's scale invariance.
+  double q = 1.0, mq = 0, vq = 0;
+  const double g = 1e-3;
+  nn::adam_update(cfg, nn::adam_step_scalars(cfg, 1), 1, &q, &g, &mq, &vq);
+  EXPECT_NEAR(q, 1.0 - 1e-2, 1e-7);
+}
+
+TEST(Adam, FiniteCheckFindsNaNAndInfinity) {
+  std::vector<float> v(1000, 1.0f);
+  EXPECT_TRUE(nn::all_finite(v.size(), v.data()));
+  v[517] = std::numeric_limits<float>::infinity();
+  EXPECT_FALSE(nn::all_finite(v.size(), v.data()));
+  v[517] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE(nn::all_finite(v.size(), v.data()));
+  v[517] = std::numeric_limits<float>::max();
+  EXPECT_TRUE(nn::all_finite(v.size(), v.data()));
 }
 
 }  // namespace
