@@ -21,6 +21,7 @@ find_package(OpenMP REQUIRED)        # oneDNN's threading runtime; we pin it to 
 find_package(GTest REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(mujoco 2.2 REQUIRED)   # Debian's libmujoco-dev 2.2.2
 find_library(DNNL_LIBRARY NAMES dnnl REQUIRED)
 find_path(DNNL_INCLUDE_DIR NAMES oneapi/dnnl/dnnl.h REQUIRED)
 
@@ -43,6 +44,15 @@ if(EDAC_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The three MJCF models, built into the binary (no files to find at run time).
+set(EDAC_MODEL_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src/env/models)
+file(READ ${EDAC_MODEL_DIR}/half_cheetah.xml HALF_CHEETAH_XML)
+file(READ ${EDAC_MODEL_DIR}/hopper.xml HOPPER_XML)
+file(READ ${EDAC_MODEL_DIR}/walker2d.xml WALKER2D_XML)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS
+  ${EDAC_MODEL_DIR}/half_cheetah.xml ${EDAC_MODEL_DIR}/hopper.xml ${EDAC_MODEL_DIR}/walker2d.xml)
+configure_file(${EDAC_MODEL_DIR}/models.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/env_models.cpp @ONLY)
+
 # The engine: every layer below the command line.
 add_library(edac_engine STATIC
   src/core/error.cpp
@@ -55,11 +65,19 @@ add_library(edac_engine STATIC
   src/nn/adam.cpp
   src/algo/reduction.cpp
   src/algo/sac_n.cpp
+  src/env/environment.cpp
+  src/env/half_cheetah.cpp
+  src/env/hopper.cpp
+  src/env/walker2d.cpp
+  src/env/registry.cpp
+  src/env/evaluate.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/generated/env_models.cpp
   src/bench/update_bench.cpp
+  src/bench/env_bench.cpp
 )
 target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${DNNL_INCLUDE_DIR})
 target_compile_options(edac_engine PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
-target_link_libraries(edac_engine PUBLIC ${DNNL_LIBRARY} OpenMP::OpenMP_CXX Threads::Threads nlohmann_json::nlohmann_json)
+target_link_libraries(edac_engine PUBLIC mujoco::mujoco ${DNNL_LIBRARY} OpenMP::OpenMP_CXX Threads::Threads nlohmann_json::nlohmann_json)
 target_compile_definitions(edac_engine PUBLIC EDAC_VERSION="${PROJECT_VERSION}")
 
 add_executable(edac src/cli/main.cpp)
@@ -76,6 +94,7 @@ add_executable(edac_tests
   tests/test_learning.cpp
   tests/test_determinism.cpp
   tests/test_bad_input.cpp
+  tests/test_env.cpp
 )
 target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_tests PRIVATE edac_engine GTest::gtest)
@@ -85,5 +104,7 @@ gtest_discover_tests(edac_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 # The command line itself, exercised as a user would run it.
 add_test(NAME cli_bench_update_json COMMAND ${CMAKE_COMMAND}
   -DEDAC=$<TARGET_FILE:edac> -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_bench_update.cmake)
+add_test(NAME cli_env COMMAND ${CMAKE_COMMAND}
+  -DEDAC=$<TARGET_FILE:edac> -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_env.cmake)
 add_test(NAME cli_bad_flag COMMAND ${CMAKE_COMMAND}
   -DEDAC=$<TARGET_FILE:edac> -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_bad_flag.cmake)

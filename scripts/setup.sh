@@ -21,6 +21,8 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libgtest-dev libgmock-dev libbenchmark-dev
   libdnnl-dev            # oneDNN: the GEMM provider
+  libmujoco-dev          # MuJoCo 2.2.2: the environments
+  libqhull-dev           # named by libmujoco-dev's CMake package
   libcli11-dev nlohmann-json3-dev
 )
 [ "$with_torch" = 1 ] && packages+=(python3-torch python3-numpy libopenblas0-pthread)

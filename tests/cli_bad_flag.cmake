@@ -17,3 +17,6 @@ expect_error(1 "--hidden: '16,x' is not a comma-separated list" bench update --h
 expect_error(1 "unknown reduction 'max'" bench update --reduction max --seconds 0.1)
 expect_error(1 "needs num_critics ≥ 2" bench update --num-critics 1 --eta 1 --seconds 0.1)
 expect_error(1 "unknown update order" bench update --order fast --seconds 0.1)
+expect_error(1 "unknown environment 'ant'; known: halfcheetah, hopper, walker2d" env info ant)
+expect_error(1 "--policy: unknown policy 'smart'" env run hopper --policy smart)
+expect_error(2 "edac: error:" env run hopper --episodes 0)
