@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(edac VERSION 0.1.0 LANGUAGES CXX)
+project(edac VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -22,6 +22,7 @@ find_package(GTest REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(mujoco 2.2 REQUIRED)   # Debian's libmujoco-dev 2.2.2
+find_package(HDF5 REQUIRED COMPONENTS C)
 find_library(DNNL_LIBRARY NAMES dnnl REQUIRED)
 find_path(DNNL_INCLUDE_DIR NAMES oneapi/dnnl/dnnl.h REQUIRED)
 
@@ -65,6 +66,8 @@ add_library(edac_engine STATIC
   src/nn/adam.cpp
   src/algo/reduction.cpp
   src/algo/sac_n.cpp
+  src/data/d4rl.cpp
+  src/data/transitions.cpp
   src/env/environment.cpp
   src/env/half_cheetah.cpp
   src/env/hopper.cpp
@@ -74,10 +77,12 @@ add_library(edac_engine STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/generated/env_models.cpp
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
+  src/bench/data_bench.cpp
 )
 target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${DNNL_INCLUDE_DIR})
+target_include_directories(edac_engine SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_options(edac_engine PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
-target_link_libraries(edac_engine PUBLIC mujoco::mujoco ${DNNL_LIBRARY} OpenMP::OpenMP_CXX Threads::Threads nlohmann_json::nlohmann_json)
+target_link_libraries(edac_engine PUBLIC ${HDF5_C_LIBRARIES} mujoco::mujoco ${DNNL_LIBRARY} OpenMP::OpenMP_CXX Threads::Threads nlohmann_json::nlohmann_json)
 target_compile_definitions(edac_engine PUBLIC EDAC_VERSION="${PROJECT_VERSION}")
 
 add_executable(edac src/cli/main.cpp)
@@ -95,6 +100,7 @@ add_executable(edac_tests
   tests/test_determinism.cpp
   tests/test_bad_input.cpp
   tests/test_env.cpp
+  tests/test_data.cpp
 )
 target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_tests PRIVATE edac_engine GTest::gtest)
@@ -106,5 +112,8 @@ add_test(NAME cli_bench_update_json COMMAND ${CMAKE_COMMAND}
   -DEDAC=$<TARGET_FILE:edac> -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_bench_update.cmake)
 add_test(NAME cli_env COMMAND ${CMAKE_COMMAND}
   -DEDAC=$<TARGET_FILE:edac> -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_env.cmake)
+add_test(NAME cli_dataset COMMAND ${CMAKE_COMMAND}
+  -DEDAC=$<TARGET_FILE:edac> -DEDAC_TESTS=$<TARGET_FILE:edac_tests> -DWORK=${CMAKE_CURRENT_BINARY_DIR}/cli_dataset
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_dataset.cmake)
 add_test(NAME cli_bad_flag COMMAND ${CMAKE_COMMAND}
   -DEDAC=$<TARGET_FILE:edac> -P ${CMAKE_CURRENT_SOURCE_DIR}/tests/cli_bad_flag.cmake)

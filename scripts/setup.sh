@@ -23,6 +23,8 @@ packages=(
   libdnnl-dev            # oneDNN: the GEMM provider
   libmujoco-dev          # MuJoCo 2.2.2: the environments
   libqhull-dev           # named by libmujoco-dev's CMake package
+  libhdf5-dev            # D4RL's file format
+  python3-h5py           # tests check that h5py reads our files
   libcli11-dev nlohmann-json3-dev
 )
 [ "$with_torch" = 1 ] && packages+=(python3-torch python3-numpy libopenblas0-pthread)

@@ -4,15 +4,19 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "core/thread_pool.h"
 
+#include "bench/data_bench.h"
 #include "bench/env_bench.h"
 #include "bench/update_bench.h"
 #include "core/error.h"
 #include "env/environment.h"
 #include "env/evaluate.h"
+#include "data/d4rl.h"
+#include "data/transitions.h"
 
 namespace {
 
@@ -205,6 +209,119 @@ int run_bench_env(const edac::bench::EnvBenchOptions& o, bool json) {
   return 0;
 }
 
+// ---- edac dataset --------------------------------------------------------------------
+
+struct DatasetOptions {
+  std::string file;
+  std::string env;
+  bool json = false;
+};
+
+// Loads and validates a dataset, against the named env or the one the file says it is for.
+edac::data::D4rlDataset load_checked(const DatasetOptions& o, std::optional<edac::env::EnvSpec>& spec) {
+  edac::data::D4rlDataset ds = edac::data::read_d4rl(o.file);
+  const std::string env_name = !o.env.empty() ? o.env : ds.env;
+  std::optional<edac::data::ExpectedDims> expected;
+  if (!env_name.empty()) {
+    spec = edac::env::env_spec(env_name);
+    expected = edac::data::ExpectedDims{spec->obs_dim, spec->act_dim, spec->nq, spec->nv};
+  }
+  edac::data::validate(ds, expected);
+  return ds;
+}
+
+int run_dataset_validate(const DatasetOptions& o) {
+  std::optional<edac::env::EnvSpec> spec;
+  const auto ds = load_checked(o, spec);
+  std::printf("%s: valid D4RL dataset, %lld rows, obs %d, act %d%s\n", o.file.c_str(),
+              static_cast<long long>(ds.rows), ds.obs_dim, ds.act_dim,
+              spec ? (", checked against " + spec->name).c_str() : " (no env known: dimensions not checked)");
+  return 0;
+}
+
+int run_dataset_info(const DatasetOptions& o) {
+  std::optional<edac::env::EnvSpec> spec;
+  const auto ds = load_checked(o, spec);
+  const auto transitions = edac::data::qlearning_dataset(ds);
+  const auto episodes = edac::data::split_episodes(ds);
+  const auto stats = edac::data::return_stats(episodes);
+  long long terminals = 0, timeouts = 0;
+  for (auto t : ds.terminals) terminals += t;
+  for (auto t : ds.timeouts) timeouts += t;
+  const bool partial = !episodes.empty() && episodes.back().partial;
+  const double normalized = spec ? edac::env::normalized_score(*spec, stats.mean) : 0.0;
+  nlohmann::json arrays = nlohmann::json::object();
+  for (const auto& a : ds.arrays) arrays[a.key] = {{"shape", a.shape}, {"dtype", a.dtype}};
+  if (o.json) {
+    nlohmann::json j{{"file", o.file},
+                     {"env", spec ? spec->name : ds.env},
+                     {"kind", ds.kind},
+                     {"version", ds.version},
+                     {"rows", ds.rows},
+                     {"transitions", transitions.size},
+                     {"episodes", stats.episodes},
+                     {"partial_episode", partial},
+                     {"terminals", terminals},
+                     {"timeouts", timeouts},
+                     {"has_timeouts", ds.has_timeouts},
+                     {"has_next_observations", ds.has_next_observations},
+                     {"obs_dim", ds.obs_dim},
+                     {"act_dim", ds.act_dim},
+                     {"mean_return", stats.mean},
+                     {"std_return", stats.std},
+                     {"min_return", stats.min},
+                     {"max_return", stats.max},
+                     {"arrays", arrays},
+                     {"metadata", ds.metadata}};
+    if (spec) {
+      j["normalized_score"] = normalized;
+      j["min_normalized_score"] = edac::env::normalized_score(*spec, stats.min);
+      j["max_normalized_score"] = edac::env::normalized_score(*spec, stats.max);
+    } else {
+      j["normalized_score"] = nullptr;
+    }
+    std::cout << j.dump() << "\n";
+    return 0;
+  }
+  std::printf("%s\n", o.file.c_str());
+  std::printf("  env %s, kind %s, version %s\n", spec ? spec->name.c_str() : "(unknown)",
+              ds.kind.empty() ? "(unknown)" : ds.kind.c_str(), ds.version.empty() ? "?" : ds.version.c_str());
+  std::printf("  rows %lld, transitions %lld (qlearning_dataset), obs %d, act %d\n", static_cast<long long>(ds.rows),
+              static_cast<long long>(transitions.size), ds.obs_dim, ds.act_dim);
+  std::printf("  episodes %lld complete%s, terminals %lld, timeouts %s\n", static_cast<long long>(stats.episodes),
+              partial ? " + 1 partial at the end" : "", terminals,
+              ds.has_timeouts ? std::to_string(timeouts).c_str() : "(no timeouts key)");
+  std::printf("  return mean %.2f, std %.2f, min %.2f, max %.2f", stats.mean, stats.std, stats.min, stats.max);
+  if (spec)
+    std::printf("  (normalised %.2f, min %.2f, max %.2f)", normalized, edac::env::normalized_score(*spec, stats.min),
+                edac::env::normalized_score(*spec, stats.max));
+  std::printf("\n  arrays:\n");
+  for (const auto& a : ds.arrays) {
+    std::string shape;
+    for (auto d : a.shape) shape += (shape.empty() ? "" : ", ") + std::to_string(d);
+    std::printf("    %-28s %-8s (%s)\n", a.key.c_str(), a.dtype.c_str(), shape.c_str());
+  }
+  return 0;
+}
+
+int run_bench_data(const edac::bench::DataBenchOptions& o, bool json) {
+  const auto r = edac::bench::run_data_bench(o);
+  if (json) {
+    nlohmann::json j{{"rows", r.rows},         {"transitions", r.transitions}, {"file_mb", r.file_mb},
+                     {"write_s", r.write_s},   {"load_s", r.load_s},           {"buffer_s", r.buffer_s},
+                     {"load_and_buffer_s", r.load_s + r.buffer_s}, {"sample_us", r.sample_us},
+                     {"batch_size", o.batch_size}};
+    std::cout << j.dump() << "\n";
+    return 0;
+  }
+  std::printf("%lld rows (%.1f MiB gzip): written in %.2f s\n", static_cast<long long>(r.rows), r.file_mb, r.write_s);
+  std::printf("  read + validate        %.3f s\n", r.load_s);
+  std::printf("  qlearning + buffer     %.3f s  (%lld transitions)\n", r.buffer_s, static_cast<long long>(r.transitions));
+  std::printf("  load and buffer total  %.3f s\n", r.load_s + r.buffer_s);
+  std::printf("  sample a batch of %d   %.1f us\n", o.batch_size, r.sample_us);
+  return 0;
+}
+
 std::string mj_version_string() {
   const int v = edac::env::mujoco_version();
   return std::to_string(v / 100) + "." + std::to_string(v / 10 % 10) + "." + std::to_string(v % 10);
@@ -229,6 +346,24 @@ int main(int argc, char** argv) {
   bench_env->add_option("--steps", env_bench_options.steps, "Env steps per measurement")->capture_default_str()->check(CLI::PositiveNumber);
   bench_env->add_option("--envs", env_bench_options.num_envs, "Parallel envs (0 = all cores)")->capture_default_str()->check(CLI::NonNegativeNumber);
   bench_env->add_flag("--json", json, "Print one JSON object");
+
+  edac::bench::DataBenchOptions data_bench_options;
+  CLI::App* bench_data = bench->add_subcommand("data", "Load a D4RL file, build the replay buffer, time sampling");
+  bench_data->add_option("--rows", data_bench_options.rows, "Rows of the file written first")->capture_default_str()->check(CLI::PositiveNumber);
+  bench_data->add_option("--batch", data_bench_options.batch_size, "Batch size for sampling")->capture_default_str()->check(CLI::PositiveNumber);
+  bench_data->add_option("--dir", data_bench_options.dir, "Directory for the temporary file");
+  bench_data->add_flag("--json", json, "Print one JSON object");
+
+  CLI::App* dataset_cmd = app.add_subcommand("dataset", "D4RL-format datasets");
+  dataset_cmd->require_subcommand(1);
+  DatasetOptions dataset_options;
+  CLI::App* dataset_info = dataset_cmd->add_subcommand("info", "Rows, transitions, episodes, returns, keys and dtypes");
+  dataset_info->add_option("file", dataset_options.file, "A D4RL HDF5 file")->required();
+  dataset_info->add_option("--env", dataset_options.env, "Check against this env (default: from the file)");
+  dataset_info->add_flag("--json", dataset_options.json, "Print one JSON object");
+  CLI::App* dataset_validate = dataset_cmd->add_subcommand("validate", "Check keys, lengths, dims and values");
+  dataset_validate->add_option("file", dataset_options.file, "A D4RL HDF5 file")->required();
+  dataset_validate->add_option("--env", dataset_options.env, "Check against this env (default: from the file)");
 
   CLI::App* env_cmd = app.add_subcommand("env", "MuJoCo environments with D4RL's gym v2 rules");
   env_cmd->require_subcommand(1);
@@ -260,6 +395,9 @@ int main(int argc, char** argv) {
   try {
     if (bench->got_subcommand("update")) return run_bench_update(update_options, hidden, json);
     if (bench->got_subcommand("env")) return run_bench_env(env_bench_options, json);
+    if (bench->got_subcommand("data")) return run_bench_data(data_bench_options, json);
+    if (dataset_cmd->got_subcommand(dataset_info)) return run_dataset_info(dataset_options);
+    if (dataset_cmd->got_subcommand(dataset_validate)) return run_dataset_validate(dataset_options);
     if (env_cmd->got_subcommand(env_list)) return run_env_list();
     if (env_cmd->got_subcommand(env_info)) return run_env_info(env_options);
     if (env_cmd->got_subcommand(env_run)) return run_env_run(env_options);

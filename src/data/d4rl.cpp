@@ -1,0 +1,486 @@
+#include "data/d4rl.h"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <mutex>
+
+#include "core/error.h"
+
+namespace edac::data {
+namespace {
+
+// HDF5 prints its own error stack by default; we report our own messages instead.
+void silence_hdf5() {
+  static std::once_flag once;
+  std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
+}
+
+// Closes an HDF5 handle when it goes out of scope.
+class Handle {
+ public:
+  Handle(hid_t id, herr_t (*close)(hid_t)) : id_(id), close_(close) {}
+  ~Handle() {
+    if (id_ >= 0) close_(id_);
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  Handle(Handle&& other) noexcept : id_(other.id_), close_(other.close_) { other.id_ = -1; }
+  Handle& operator=(Handle&&) = delete;
+  hid_t get() const { return id_; }
+  bool ok() const { return id_ >= 0; }
+
+ private:
+  hid_t id_;
+  herr_t (*close_)(hid_t);
+};
+
+std::string dtype_name(hid_t type) {
+  const H5T_class_t cls = H5Tget_class(type);
+  const std::size_t size = H5Tget_size(type);
+  switch (cls) {
+    case H5T_FLOAT: return size == 4 ? "float32" : size == 8 ? "float64" : "float" + std::to_string(8 * size);
+    case H5T_INTEGER:
+      return std::string(H5Tget_sign(type) == H5T_SGN_NONE ? "uint" : "int") + std::to_string(8 * size);
+    case H5T_ENUM: {
+      // h5py stores numpy bools as an enum {FALSE = 0, TRUE = 1}.
+      if (H5Tget_nmembers(type) == 2) {
+        char* a = H5Tget_member_name(type, 0);
+        char* b = H5Tget_member_name(type, 1);
+        const bool is_bool = a && b && std::string(a) == "FALSE" && std::string(b) == "TRUE";
+        H5free_memory(a);
+        H5free_memory(b);
+        if (is_bool) return "bool";
+      }
+      return "enum";
+    }
+    case H5T_STRING: return "string";
+    default: return "other";
+  }
+}
+
+struct Reader {
+  std::string path;
+  hid_t file;
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw Error(path + ": " + key + ": " + what);
+  }
+
+  bool exists(const std::string& key) const {
+    // Walk the path one link at a time: H5Lexists on "a/b" fails when "a" is missing.
+    std::size_t pos = 0;
+    while (true) {
+      pos = key.find('/', pos + 1);
+      const std::string prefix = key.substr(0, pos);
+      if (H5Lexists(file, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
+      if (pos == std::string::npos) return true;
+    }
+  }
+
+  std::vector<std::uint64_t> shape(hid_t dataset) const {
+    Handle space(H5Dget_space(dataset), H5Sclose);
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    std::vector<hsize_t> dims(rank > 0 ? rank : 0);
+    if (rank > 0) H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+    return {dims.begin(), dims.end()};
+  }
+
+  // Reads a numeric dataset as float32 (HDF5 converts float64 and integers on the way).
+  std::vector<float> floats(const std::string& key, std::vector<std::uint64_t>& dims) const {
+    Handle d(H5Dopen2(file, key.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!d.ok()) fail(key, "cannot open the dataset");
+    Handle type(H5Dget_type(d.get()), H5Tclose);
+    const H5T_class_t cls = H5Tget_class(type.get());
+    if (cls != H5T_FLOAT && cls != H5T_INTEGER)
+      fail(key, "has dtype " + dtype_name(type.get()) + ", expected float32 or float64");
+    dims = shape(d.get());
+    std::uint64_t n = 1;
+    for (auto x : dims) n *= x;
+    if (n == 0) fail(key, "is empty");
+    std::vector<float> out(n);
+    if (H5Dread(d.get(), H5T_NATIVE_FLOAT, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)
+      fail(key, "cannot be read (the file is truncated or corrupt)");
+    return out;
+  }
+
+  // Reads a flag dataset (bool enum, integer or float) and checks every value is 0 or 1.
+  std::vector<std::uint8_t> flags(const std::string& key, std::vector<std::uint64_t>& dims) const {
+    Handle d(H5Dopen2(file, key.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!d.ok()) fail(key, "cannot open the dataset");
+    Handle type(H5Dget_type(d.get()), H5Tclose);
+    dims = shape(d.get());
+    std::uint64_t n = 1;
+    for (auto x : dims) n *= x;
+    if (n == 0) fail(key, "is empty");
+    std::vector<double> values(n);
+    const H5T_class_t cls = H5Tget_class(type.get());
+    if (cls == H5T_ENUM) {
+      // Enums do not convert to numbers; read the base integers as stored.
+      Handle base(H5Tget_super(type.get()), H5Tclose);
+      Handle native(H5Tget_native_type(base.get(), H5T_DIR_ASCEND), H5Tclose);
+      const std::size_t size = H5Tget_size(native.get());
+      const bool is_signed = H5Tget_sign(native.get()) != H5T_SGN_NONE;
+      std::vector<unsigned char> raw(n * size);
+      Handle mem(H5Tget_native_type(type.get(), H5T_DIR_ASCEND), H5Tclose);
+      if (H5Dread(d.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, raw.data()) < 0)
+        fail(key, "cannot be read (the file is truncated or corrupt)");
+      for (std::uint64_t i = 0; i < n; ++i) {
+        std::int64_t v = 0;
+        if (size == 1) v = is_signed ? std::int64_t(reinterpret_cast<const std::int8_t*>(raw.data())[i]) : raw[i];
+        else {
+          std::uint64_t u = 0;
+          std::memcpy(&u, raw.data() + i * size, std::min<std::size_t>(size, 8));
+          v = static_cast<std::int64_t>(u);
+        }
+        values[i] = static_cast<double>(v);
+      }
+    } else if (cls == H5T_INTEGER || cls == H5T_FLOAT) {
+      if (H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
+        fail(key, "cannot be read (the file is truncated or corrupt)");
+    } else {
+      fail(key, "has dtype " + dtype_name(type.get()) + ", expected bool");
+    }
+    std::vector<std::uint8_t> out(n);
+    for (std::uint64_t i = 0; i < n; ++i) {
+      if (values[i] != 0.0 && values[i] != 1.0)
+        fail(key, "row " + std::to_string(i) + " holds " + std::to_string(values[i]) + "; flags must be boolean (0 or 1)");
+      out[i] = values[i] != 0.0;
+    }
+    return out;
+  }
+
+  // A scalar dataset as text, or nullopt for non-scalars.
+  std::optional<std::string> scalar_text(const std::string& key) const {
+    Handle d(H5Dopen2(file, key.c_str(), H5P_DEFAULT), H5Dclose);
+    if (!d.ok()) return std::nullopt;
+    Handle type(H5Dget_type(d.get()), H5Tclose);
+    Handle space(H5Dget_space(d.get()), H5Sclose);
+    if (H5Sget_simple_extent_type(space.get()) != H5S_SCALAR) return std::nullopt;
+    const H5T_class_t cls = H5Tget_class(type.get());
+    if (cls == H5T_STRING) {
+      if (H5Tis_variable_str(type.get()) > 0) {
+        char* s = nullptr;
+        Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+        H5Tset_size(mem.get(), H5T_VARIABLE);
+        if (H5Dread(d.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, &s) < 0 || !s) return std::string();
+        std::string out(s);
+        H5free_memory(s);
+        return out;
+      }
+      const std::size_t size = H5Tget_size(type.get());
+      std::string out(size, '\0');
+      if (H5Dread(d.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) return std::string();
+      out.resize(std::strlen(out.c_str()));
+      return out;
+    }
+    if (cls == H5T_INTEGER || cls == H5T_FLOAT) {
+      double v = 0;
+      if (H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, &v) < 0) return std::nullopt;
+      char buf[64];
+      std::snprintf(buf, sizeof(buf), cls == H5T_INTEGER ? "%.0f" : "%.17g", v);
+      return std::string(buf);
+    }
+    return std::nullopt;
+  }
+};
+
+struct WalkState {
+  hid_t file;
+  std::vector<ArrayInfo>* arrays;
+  std::string prefix;
+};
+
+herr_t walk_link(hid_t group, const char* name, const H5L_info_t*, void* data) {
+  auto* state = static_cast<WalkState*>(data);
+  const std::string key = state->prefix.empty() ? name : state->prefix + "/" + name;
+  Handle object(H5Oopen(group, name, H5P_DEFAULT), H5Oclose);
+  if (!object.ok()) return 0;
+  const H5I_type_t kind = H5Iget_type(object.get());
+  if (kind == H5I_GROUP) {
+    WalkState inner{state->file, state->arrays, key};
+    H5Literate(object.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr, walk_link, &inner);
+  } else if (kind == H5I_DATASET) {
+    ArrayInfo info;
+    info.key = key;
+    Handle type(H5Dget_type(object.get()), H5Tclose);
+    info.dtype = dtype_name(type.get());
+    Handle space(H5Dget_space(object.get()), H5Sclose);
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    if (rank > 0) {
+      std::vector<hsize_t> dims(rank);
+      H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+      info.shape.assign(dims.begin(), dims.end());
+    }
+    state->arrays->push_back(info);
+  }
+  return 0;
+}
+
+// (N,) or (N, 1) → N; anything else is an error.
+std::uint64_t vector_length(const Reader& r, const std::string& key, const std::vector<std::uint64_t>& dims) {
+  if (dims.size() == 1) return dims[0];
+  if (dims.size() == 2 && dims[1] == 1) return dims[0];
+  std::string s;
+  for (auto d : dims) s += (s.empty() ? "" : ", ") + std::to_string(d);
+  r.fail(key, "has shape (" + s + "), expected (N,) or (N, 1)");
+}
+
+int matrix_width(const Reader& r, const std::string& key, const std::vector<std::uint64_t>& dims) {
+  if (dims.size() != 2) r.fail(key, "has rank " + std::to_string(dims.size()) + ", expected a 2-D (N, dim) array");
+  return static_cast<int>(dims[1]);
+}
+
+}  // namespace
+
+DatasetName parse_dataset_name(const std::string& path_or_id) {
+  std::string base = std::filesystem::path(path_or_id).filename().string();
+  const auto dot = base.rfind(".hdf5");
+  if (dot != std::string::npos) base = base.substr(0, dot);
+  DatasetName n;
+  const std::vector<std::string> envs = {"halfcheetah", "hopper", "walker2d", "walker", "ant"};
+  for (const auto& env : envs) {
+    if (base.rfind(env + "_", 0) == 0 || base.rfind(env + "-", 0) == 0) {
+      n.env = env == "walker" ? "walker2d" : env;
+      base = base.substr(env.size() + 1);
+      break;
+    }
+  }
+  if (n.env.empty()) return n;
+  const auto v = base.rfind("-v");
+  if (v != std::string::npos) {
+    n.version = base.substr(v + 1);
+    base = base.substr(0, v);
+  } else {
+    n.version = "v0";
+  }
+  for (auto& c : base)
+    if (c == '_') c = '-';
+  if (base == "mixed") base = "medium-replay";  // v0's name for medium-replay
+  n.kind = base;
+  return n;
+}
+
+D4rlDataset read_d4rl(const std::string& path) {
+  silence_hdf5();
+  if (!std::filesystem::exists(path)) throw Error(path + ": no such file");
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw Error(path + ": not an HDF5 file (or its header is corrupt)");
+  Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.ok()) throw Error(path + ": cannot be opened as HDF5 (truncated or corrupt)");
+  Reader r{path, file.get()};
+  D4rlDataset ds;
+  ds.path = path;
+  WalkState walk{file.get(), &ds.arrays, ""};
+  H5Literate(file.get(), H5_INDEX_NAME, H5_ITER_INC, nullptr, walk_link, &walk);
+
+  for (const char* key : {"observations", "actions", "rewards", "terminals"})
+    if (!r.exists(key)) r.fail(key, "is missing (D4RL requires observations, actions, rewards and terminals)");
+
+  std::vector<std::uint64_t> dims;
+  ds.observations = r.floats("observations", dims);
+  ds.obs_dim = matrix_width(r, "observations", dims);
+  ds.rows = static_cast<std::int64_t>(dims[0]);
+  auto check_rows = [&](const std::string& key, std::uint64_t n) {
+    if (static_cast<std::int64_t>(n) != ds.rows)
+      r.fail(key, "has " + std::to_string(n) + " rows, but observations has " + std::to_string(ds.rows));
+  };
+  ds.actions = r.floats("actions", dims);
+  ds.act_dim = matrix_width(r, "actions", dims);
+  check_rows("actions", dims[0]);
+  ds.rewards = r.floats("rewards", dims);
+  check_rows("rewards", vector_length(r, "rewards", dims));
+  ds.terminals = r.flags("terminals", dims);
+  check_rows("terminals", vector_length(r, "terminals", dims));
+  if (r.exists("timeouts")) {
+    ds.timeouts = r.flags("timeouts", dims);
+    check_rows("timeouts", vector_length(r, "timeouts", dims));
+    ds.has_timeouts = true;
+  }
+  if (r.exists("next_observations")) {
+    ds.next_observations = r.floats("next_observations", dims);
+    if (matrix_width(r, "next_observations", dims) != ds.obs_dim)
+      r.fail("next_observations", "has width " + std::to_string(dims[1]) + ", but observations has " +
+                                      std::to_string(ds.obs_dim));
+    check_rows("next_observations", dims[0]);
+    ds.has_next_observations = true;
+  }
+  if (r.exists("infos/qpos")) {
+    ds.qpos = r.floats("infos/qpos", dims);
+    ds.nq = matrix_width(r, "infos/qpos", dims);
+    check_rows("infos/qpos", dims[0]);
+  }
+  if (r.exists("infos/qvel")) {
+    ds.qvel = r.floats("infos/qvel", dims);
+    ds.nv = matrix_width(r, "infos/qvel", dims);
+    check_rows("infos/qvel", dims[0]);
+  }
+  if (r.exists("infos/action_log_probs")) {
+    ds.action_log_probs = r.floats("infos/action_log_probs", dims);
+    check_rows("infos/action_log_probs", vector_length(r, "infos/action_log_probs", dims));
+  }
+  for (const auto& a : ds.arrays) {
+    if (a.key.rfind("metadata/", 0) != 0) continue;
+    if (auto text = r.scalar_text(a.key)) ds.metadata[a.key.substr(9)] = *text;
+  }
+  const DatasetName from_name = parse_dataset_name(path);
+  ds.env = ds.metadata.count("env") ? parse_dataset_name(ds.metadata["env"] + "-x").env : from_name.env;
+  if (ds.env.empty()) ds.env = from_name.env;
+  ds.kind = ds.metadata.count("kind") ? ds.metadata["kind"] : from_name.kind;
+  ds.version = ds.metadata.count("version") ? ds.metadata["version"] : from_name.version;
+  return ds;
+}
+
+void validate(const D4rlDataset& ds, const std::optional<ExpectedDims>& expected, double max_action) {
+  const std::string& p = ds.path;
+  auto fail = [&](const std::string& key, const std::string& what) { throw Error(p + ": " + key + ": " + what); };
+  if (ds.rows < 2) fail("observations", "has " + std::to_string(ds.rows) + " rows; at least 2 are needed");
+  if (expected) {
+    if (expected->obs_dim && ds.obs_dim != expected->obs_dim)
+      fail("observations", "has width " + std::to_string(ds.obs_dim) + ", but the environment's observation has " +
+                               std::to_string(expected->obs_dim) + " dimensions (a dataset of another env?)");
+    if (expected->act_dim && ds.act_dim != expected->act_dim)
+      fail("actions", "has width " + std::to_string(ds.act_dim) + ", but the environment has " +
+                          std::to_string(expected->act_dim) + " action dimensions (a dataset of another env?)");
+    if (expected->nq && ds.nq && ds.nq != expected->nq) fail("infos/qpos", "width does not match the env's nq");
+    if (expected->nv && ds.nv && ds.nv != expected->nv) fail("infos/qvel", "width does not match the env's nv");
+  }
+  auto finite = [&](const std::vector<float>& v, int width, const char* key) {
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (!std::isfinite(v[i]))
+        fail(key, "non-finite value " + std::to_string(v[i]) + " at row " + std::to_string(i / width) + ", column " +
+                      std::to_string(i % width));
+  };
+  finite(ds.observations, ds.obs_dim, "observations");
+  finite(ds.actions, ds.act_dim, "actions");
+  finite(ds.rewards, 1, "rewards");
+  if (ds.has_next_observations) finite(ds.next_observations, ds.obs_dim, "next_observations");
+  if (!ds.qpos.empty()) finite(ds.qpos, ds.nq, "infos/qpos");
+  if (!ds.qvel.empty()) finite(ds.qvel, ds.nv, "infos/qvel");
+  // D4RL's actions lie in [−1, 1]; allow float32 rounding at the bounds.
+  const float bound = static_cast<float>(max_action) * (1.0f + 1e-6f);
+  for (std::size_t i = 0; i < ds.actions.size(); ++i)
+    if (std::abs(ds.actions[i]) > bound)
+      fail("actions", "value " + std::to_string(ds.actions[i]) + " at row " + std::to_string(i / ds.act_dim) +
+                          ", column " + std::to_string(i % ds.act_dim) + " is outside [-" + std::to_string(max_action) +
+                          ", " + std::to_string(max_action) + "]");
+}
+
+namespace {
+
+struct Writer {
+  hid_t file;
+  const WriteOptions& options;
+  std::string path;
+
+  [[noreturn]] void fail(const std::string& key) const { throw Error(path + ": cannot write " + key); }
+
+  Handle link_properties() const {
+    Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
+    H5Pset_create_intermediate_group(lcpl.get(), 1);
+    return lcpl;
+  }
+
+  void array(const std::string& key, hid_t file_type, hid_t mem_type, const void* data, std::uint64_t rows,
+             std::uint64_t width) const {
+    const int rank = width == 0 ? 1 : 2;
+    const hsize_t dims[2] = {rows, width};
+    Handle space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
+    Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+    const hsize_t chunk[2] = {std::min<hsize_t>(rows, options.chunk_rows), width == 0 ? 1 : width};
+    H5Pset_chunk(dcpl.get(), rank, chunk);
+    if (options.checksum) H5Pset_fletcher32(dcpl.get());
+    if (options.gzip_level > 0) H5Pset_deflate(dcpl.get(), options.gzip_level);
+    Handle lcpl = link_properties();
+    Handle d(H5Dcreate2(file, key.c_str(), file_type, space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT), H5Dclose);
+    if (!d.ok() || H5Dwrite(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0) fail(key);
+  }
+
+  void floats(const std::string& key, const std::vector<float>& v, std::uint64_t rows, int width) const {
+    if (v.empty()) return;
+    array(key, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, v.data(), rows, static_cast<std::uint64_t>(width));
+  }
+
+  void bools(const std::string& key, const std::vector<std::uint8_t>& v) const {
+    // h5py's bool: an int8 enum {FALSE = 0, TRUE = 1}.
+    Handle type(H5Tenum_create(H5T_NATIVE_INT8), H5Tclose);
+    std::int8_t f = 0, t = 1;
+    H5Tenum_insert(type.get(), "FALSE", &f);
+    H5Tenum_insert(type.get(), "TRUE", &t);
+    std::vector<std::int8_t> values(v.begin(), v.end());
+    array(key, type.get(), type.get(), values.data(), v.size(), 0);
+  }
+
+  void text(const std::string& key, const std::string& value) const {
+    Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(type.get(), std::max<std::size_t>(value.size(), 1));
+    H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
+    Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+    Handle lcpl = link_properties();
+    Handle d(H5Dcreate2(file, key.c_str(), type.get(), space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+    std::string padded = value.empty() ? std::string(1, '\0') : value;
+    if (!d.ok() || H5Dwrite(d.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, padded.data()) < 0) fail(key);
+  }
+};
+
+}  // namespace
+
+void write_d4rl(const std::string& path, const D4rlDataset& ds, const WriteOptions& options) {
+  silence_hdf5();
+  require(ds.rows >= 1, path + ": refusing to write an empty dataset");
+  const std::size_t N = static_cast<std::size_t>(ds.rows);
+  auto check = [&](std::size_t size, std::size_t expected, const char* key) {
+    require(size == expected, path + ": " + key + " holds " + std::to_string(size) + " values, expected " +
+                                  std::to_string(expected));
+  };
+  check(ds.observations.size(), N * ds.obs_dim, "observations");
+  check(ds.actions.size(), N * ds.act_dim, "actions");
+  check(ds.rewards.size(), N, "rewards");
+  check(ds.terminals.size(), N, "terminals");
+  if (ds.has_timeouts) check(ds.timeouts.size(), N, "timeouts");
+  if (ds.has_next_observations) check(ds.next_observations.size(), N * ds.obs_dim, "next_observations");
+  if (!ds.qpos.empty()) check(ds.qpos.size(), N * ds.nq, "infos/qpos");
+  if (!ds.qvel.empty()) check(ds.qvel.size(), N * ds.nv, "infos/qvel");
+  if (!ds.action_log_probs.empty()) check(ds.action_log_probs.size(), N, "infos/action_log_probs");
+
+  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  try {
+    Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+    if (!file.ok()) throw Error(path + ": cannot create " + tmp);
+    Writer w{file.get(), options, path};
+    w.floats("observations", ds.observations, N, ds.obs_dim);
+    w.floats("actions", ds.actions, N, ds.act_dim);
+    if (ds.has_next_observations) w.floats("next_observations", ds.next_observations, N, ds.obs_dim);
+    w.array("rewards", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, ds.rewards.data(), N, 0);
+    w.bools("terminals", ds.terminals);
+    if (ds.has_timeouts) w.bools("timeouts", ds.timeouts);
+    w.floats("infos/qpos", ds.qpos, N, ds.nq);
+    w.floats("infos/qvel", ds.qvel, N, ds.nv);
+    if (!ds.action_log_probs.empty())
+      w.array("infos/action_log_probs", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, ds.action_log_probs.data(), N, 0);
+    for (const auto& [key, value] : ds.metadata) w.text("metadata/" + key, value);
+    if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) throw Error(path + ": cannot flush " + tmp);
+  } catch (...) {
+    std::filesystem::remove(tmp);
+    throw;
+  }
+  // Durable before it replaces anything.
+  const int fd = ::open(tmp.c_str(), O_RDONLY);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp);
+    throw Error(path + ": cannot move the finished file into place: " + ec.message());
+  }
+}
+
+}  // namespace edac::data

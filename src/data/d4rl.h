@@ -1,0 +1,78 @@
+// The D4RL HDF5 format (reference d4rl-and-envs.md §1), read as D4RL's get_dataset reads it and
+// written so D4RL and h5py load our files. Flat datasets at the root (observations, actions,
+// next_observations, rewards, terminals, timeouts), nested groups for infos/* and metadata/*.
+// float32 or float64 arrays, rewards and flags shaped (N,) or (N, 1), flags as h5py bools
+// (an int8 enum FALSE/TRUE), integers or 0/1 floats.
+#pragma once
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace edac::data {
+
+// One dataset found in the file.
+struct ArrayInfo {
+  std::string key;                   // "observations", "infos/qpos", "metadata/algorithm", ...
+  std::vector<std::uint64_t> shape;  // empty for a scalar
+  std::string dtype;                 // float32, float64, bool, int8 ... int64, uint8 ... uint64, string, other
+};
+
+struct D4rlDataset {
+  std::string path;
+  std::int64_t rows = 0;
+  int obs_dim = 0;
+  int act_dim = 0;
+  // Row-major float32 copies of the main arrays (whatever the stored type).
+  std::vector<float> observations, actions, rewards, next_observations;
+  std::vector<std::uint8_t> terminals, timeouts;
+  bool has_next_observations = false;
+  bool has_timeouts = false;
+  // infos/*, when present.
+  std::vector<float> qpos, qvel, action_log_probs;
+  int nq = 0, nv = 0;
+  // metadata/* scalars as text (strings as they are, numbers printed).
+  std::map<std::string, std::string> metadata;
+  std::vector<ArrayInfo> arrays;  // everything in the file, in walk order
+  std::string env, kind, version;  // from metadata/env, metadata/kind or the file name; may be empty
+};
+
+// Reads a D4RL-format file. Throws edac::Error naming the file, the key and the problem for a
+// missing or unreadable file, a missing required key (observations, actions, rewards,
+// terminals), a wrong rank or length, a non-numeric dtype, an empty dataset, or a corrupt
+// chunk. Values are checked by validate(), not here.
+D4rlDataset read_d4rl(const std::string& path);
+
+// Expected dimensions from an environment, if known.
+struct ExpectedDims {
+  int obs_dim = 0;
+  int act_dim = 0;
+  int nq = 0, nv = 0;
+};
+
+// Checks values: finite everywhere, actions within [−1, 1] (max_action), flags 0 or 1,
+// dimensions as expected. Throws edac::Error naming the key and the first bad row.
+void validate(const D4rlDataset& dataset, const std::optional<ExpectedDims>& expected = std::nullopt,
+              double max_action = 1.0);
+
+struct WriteOptions {
+  int gzip_level = 4;     // D4RL's scripts write compression='gzip'
+  bool checksum = true;   // Fletcher-32 per chunk: flipped bits become read errors
+  std::size_t chunk_rows = 16384;
+};
+
+// Writes `dataset` (observations, actions, next_observations, rewards, terminals, timeouts,
+// infos/qpos, infos/qvel, infos/action_log_probs when present, and metadata/* as scalar
+// strings) to `path` through a temporary file that is renamed into place when complete, so
+// an existing file is never left half-written.
+void write_d4rl(const std::string& path, const D4rlDataset& dataset, const WriteOptions& options = {});
+
+// env, kind and version from a D4RL file name such as hopper_medium_replay-v2.hdf5 or an id
+// such as hopper-medium-replay-v2 (empty strings where it does not parse).
+struct DatasetName {
+  std::string env, kind, version;
+};
+DatasetName parse_dataset_name(const std::string& path_or_id);
+
+}  // namespace edac::data

@@ -1,0 +1,62 @@
+// From a D4RL file to what training uses: D4RL's qlearning_dataset transition set, episodes,
+// and an in-memory replay buffer.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/rng.h"
+#include "data/d4rl.h"
+
+namespace edac::data {
+
+// Contiguous float32 arrays, row-major. terminals is 0/1 (D4RL's `terminals` only).
+struct TransitionSet {
+  std::int64_t size = 0;
+  int obs_dim = 0, act_dim = 0;
+  std::vector<float> observations, actions, rewards, next_observations, terminals;
+};
+
+// Exactly d4rl.qlearning_dataset(env, dataset, terminate_on_end): for i in [0, N−1), the
+// transition (obs[i], act[i], obs[i+1], r[i], terminals[i]); a row whose final_timestep holds
+// (timeouts[i], or without timeouts the step counter reaching max_episode_steps − 1) is skipped
+// unless terminate_on_end. The last row is always dropped; stored next_observations are not used.
+TransitionSet qlearning_dataset(const D4rlDataset& dataset, bool terminate_on_end = false, int max_episode_steps = 1000);
+
+struct Episode {
+  std::int64_t begin = 0, end = 0;  // rows [begin, end)
+  double episode_return = 0;
+  bool terminated = false;  // ended by terminals
+  bool timed_out = false;   // ended by timeouts
+  bool partial = false;     // the trailing rows after the last terminal/timeout
+  std::int64_t length() const { return end - begin; }
+};
+
+// Episodes split at terminals or timeouts; rows after the last boundary form a partial episode.
+std::vector<Episode> split_episodes(const D4rlDataset& dataset);
+
+struct ReturnStats {
+  std::int64_t episodes = 0;  // complete episodes (partial ones are not counted)
+  double mean = 0, std = 0, min = 0, max = 0;
+};
+ReturnStats return_stats(const std::vector<Episode>& episodes);
+
+// A batch of sampled transitions (owned arrays the learner reads through spans).
+struct SampledBatch {
+  int size = 0;
+  std::vector<float> observations, actions, rewards, next_observations, terminals;
+};
+
+// Uniform sampling with replacement from a transition set, with the caller's seeded stream.
+class ReplayBuffer {
+ public:
+  explicit ReplayBuffer(TransitionSet transitions);
+  std::int64_t size() const { return t_.size; }
+  const TransitionSet& transitions() const { return t_; }
+  // Fills `batch` with `batch_size` rows drawn uniformly (reusing its storage).
+  void sample(Rng& rng, int batch_size, SampledBatch& batch) const;
+
+ private:
+  TransitionSet t_;
+};
+
+}  // namespace edac::data
