@@ -15,7 +15,7 @@ foreach(pair "rows;25" "transitions;23" "episodes;2" "terminals;1" "timeouts;1" 
   list(GET pair 0 key)
   list(GET pair 1 expected)
   string(JSON value GET "${out}" ${key})
-  if(NOT value STREQUAL expected)
+  if(NOT value STREQUAL expected AND NOT value EQUAL expected)
     message(FATAL_ERROR "${key} = ${value}, expected ${expected}: ${out}")
   endif()
 endforeach()
