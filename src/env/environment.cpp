@@ -66,6 +66,18 @@ Environment::~Environment() {
 const double* Environment::qpos() const { return data_->qpos; }
 const double* Environment::qvel() const { return data_->qvel; }
 
+void Environment::write_positions_and_velocities(double* out, double velocity_clip) const {
+  for (int i = 1; i < model_->nq; ++i) *out++ = data_->qpos[i];
+  for (int i = 0; i < model_->nv; ++i)
+    *out++ = velocity_clip > 0 ? std::clamp(data_->qvel[i], -velocity_clip, velocity_clip) : data_->qvel[i];
+}
+
+void Environment::add_uniform_noise(Rng& rng, int nq, int nv, double qpos_scale, double qvel_scale, double* qpos,
+                                    double* qvel) {
+  for (int i = 0; i < nq; ++i) qpos[i] += rng.uniform(-qpos_scale, qpos_scale);
+  for (int i = 0; i < nv; ++i) qvel[i] += rng.uniform(-qvel_scale, qvel_scale);
+}
+
 std::vector<double> Environment::reset(std::uint64_t seed) {
   mj_resetData(model_, data_);
   Rng rng(seed, "env_reset");

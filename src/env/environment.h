@@ -90,6 +90,12 @@ class Environment {
   virtual void add_reset_noise(Rng& rng, double* qpos, double* qvel) const = 0;
   const double* qpos() const;
   const double* qvel() const;
+  // gym's observation for these envs: qpos without rootx, then qvel, clipped to
+  // ±velocity_clip when it is positive (0: unclipped).
+  void write_positions_and_velocities(double* out, double velocity_clip) const;
+  // qpos += U(±qpos_scale), then qvel += U(±qvel_scale), in that order (gym's draw order).
+  static void add_uniform_noise(Rng& rng, int nq, int nv, double qpos_scale, double qvel_scale, double* qpos,
+                                double* qvel);
 
   EnvSpec spec_;
 

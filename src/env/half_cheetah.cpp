@@ -34,10 +34,7 @@ class HalfCheetah final : public Environment {
   bool healthy() const override { return true; }
 
  protected:
-  void write_observation(double* out) const override {
-    for (int i = 1; i < spec_.nq; ++i) *out++ = qpos()[i];
-    for (int i = 0; i < spec_.nv; ++i) *out++ = qvel()[i];
-  }
+  void write_observation(double* out) const override { write_positions_and_velocities(out, 0.0); }
   void add_reset_noise(Rng& rng, double* qpos, double* qvel) const override {
     for (int i = 0; i < spec_.nq; ++i) qpos[i] += rng.uniform(-0.1, 0.1);
     for (int i = 0; i < spec_.nv; ++i) qvel[i] += 0.1 * rng.normal();

@@ -3,7 +3,6 @@
 //   reward  (x' − x)/dt + 1 − 1e-3 Σ a²   (the +1 also on the terminal step)
 //   healthy all finite(qpos, qvel), all |(qpos, qvel)[2:]| < 100, qpos[1] > 0.7, |qpos[2]| < 0.2
 //   reset   qpos0 + U(±0.005), qvel U(±0.005)
-#include <algorithm>
 #include <cmath>
 
 #include "env/envs.h"
@@ -44,13 +43,9 @@ class Hopper final : public Environment {
   }
 
  protected:
-  void write_observation(double* out) const override {
-    for (int i = 1; i < spec_.nq; ++i) *out++ = qpos()[i];
-    for (int i = 0; i < spec_.nv; ++i) *out++ = std::clamp(qvel()[i], -10.0, 10.0);
-  }
+  void write_observation(double* out) const override { write_positions_and_velocities(out, 10.0); }
   void add_reset_noise(Rng& rng, double* qpos, double* qvel) const override {
-    for (int i = 0; i < spec_.nq; ++i) qpos[i] += rng.uniform(-0.005, 0.005);
-    for (int i = 0; i < spec_.nv; ++i) qvel[i] += rng.uniform(-0.005, 0.005);
+    add_uniform_noise(rng, spec_.nq, spec_.nv, 0.005, 0.005, qpos, qvel);
   }
 };
 
