@@ -75,6 +75,9 @@ add_library(edac_engine STATIC
   src/env/registry.cpp
   src/env/evaluate.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/env_models.cpp
+  src/run/safetensors.cpp
+  src/run/policy_io.cpp
+  src/run/collect.cpp
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp
@@ -101,6 +104,7 @@ add_executable(edac_tests
   tests/test_bad_input.cpp
   tests/test_env.cpp
   tests/test_data.cpp
+  tests/test_collect.cpp
 )
 target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_tests PRIVATE edac_engine GTest::gtest)

@@ -16,6 +16,7 @@
 #include "env/environment.h"
 #include "env/evaluate.h"
 #include "data/d4rl.h"
+#include "run/collect.h"
 #include "data/transitions.h"
 
 namespace {
@@ -322,6 +323,33 @@ int run_bench_data(const edac::bench::DataBenchOptions& o, bool json) {
   return 0;
 }
 
+int run_collect_train(const edac::run::CollectTrainOptions& o, const std::string& hidden) {
+  auto options = o;
+  options.hidden = parse_int_list(hidden, "--hidden");
+  const auto r = edac::run::collect_train(options, [&](const edac::run::CheckpointRecord& c) {
+    std::printf("step %9lld  eval return %10.2f  normalised %7.2f\n", static_cast<long long>(c.step), c.eval_return,
+                c.normalized_score);
+    std::fflush(stdout);
+  });
+  std::printf("done in %.0f s: expert (best) checkpoint at step %lld, return %.2f (normalised %.2f); ", r.seconds,
+              static_cast<long long>(r.expert.step), r.expert.eval_return, r.expert.normalized_score);
+  if (r.medium_step > 0)
+    std::printf("medium at step %lld, return %.2f (normalised %.2f)\n", static_cast<long long>(r.medium_step),
+                r.medium.eval_return, r.medium.normalized_score);
+  else
+    std::printf("the medium return was never reached\n");
+  std::printf("run directory: %s (policies/, medium.safetensors, expert.safetensors, buffer.hdf5, training_log.jsonl)\n",
+              o.out_dir.c_str());
+  return 0;
+}
+
+int run_collect_dataset(const edac::run::CollectDatasetOptions& o) {
+  const auto r = edac::run::collect_dataset(o);
+  std::printf("%s: %s-%s, %lld rows, %lld complete episodes, mean return %.2f\n", o.out.c_str(), o.env.c_str(),
+              o.kind.c_str(), static_cast<long long>(r.rows), static_cast<long long>(r.episodes), r.mean_return);
+  return 0;
+}
+
 std::string mj_version_string() {
   const int v = edac::env::mujoco_version();
   return std::to_string(v / 100) + "." + std::to_string(v / 10 % 10) + "." + std::to_string(v % 10);
@@ -353,6 +381,37 @@ int main(int argc, char** argv) {
   bench_data->add_option("--batch", data_bench_options.batch_size, "Batch size for sampling")->capture_default_str()->check(CLI::PositiveNumber);
   bench_data->add_option("--dir", data_bench_options.dir, "Directory for the temporary file");
   bench_data->add_flag("--json", json, "Print one JSON object");
+
+  CLI::App* collect_cmd = app.add_subcommand("collect", "Make D4RL-style datasets on our environments");
+  collect_cmd->require_subcommand(1);
+  edac::run::CollectTrainOptions collect_train_options;
+  std::string collect_hidden = "256,256";
+  CLI::App* collect_train = collect_cmd->add_subcommand("train", "Online SAC (N = 2, rlkit settings), checkpointing policies");
+  collect_train->add_option("env", collect_train_options.env, "halfcheetah, hopper or walker2d")->required();
+  collect_train->add_option("--steps", collect_train_options.steps, "Env steps (one update each)")->capture_default_str()->check(CLI::PositiveNumber);
+  collect_train->add_option("--out", collect_train_options.out_dir, "Run directory (must not exist unless --overwrite)")->required();
+  collect_train->add_option("--seed", collect_train_options.seed, "Seed")->capture_default_str();
+  collect_train->add_option("--start-steps", collect_train_options.start_steps, "Uniform-random warm-up steps")->capture_default_str()->check(CLI::NonNegativeNumber);
+  collect_train->add_option("--checkpoint-every", collect_train_options.checkpoint_every, "Steps between evaluated checkpoints")->capture_default_str()->check(CLI::PositiveNumber);
+  collect_train->add_option("--eval-episodes", collect_train_options.eval_episodes, "Episodes per evaluation")->capture_default_str()->check(CLI::PositiveNumber);
+  collect_train->add_option("--hidden", collect_hidden, "Hidden sizes of actor and critics")->capture_default_str();
+  double medium_return = 0;
+  CLI::Option* medium_return_option = collect_train->add_option("--medium-return", medium_return, "Return that makes the medium policy (default: 1/3 of D4RL's expert reference)");
+  collect_train->add_option("--threads", collect_train_options.threads, "Threads (0 = all cores)")->capture_default_str();
+  collect_train->add_flag("--overwrite", collect_train_options.overwrite, "Replace an existing run directory");
+
+  edac::run::CollectDatasetOptions collect_dataset_options;
+  CLI::App* collect_dataset = collect_cmd->add_subcommand("dataset", "Write one D4RL-style dataset");
+  collect_dataset->add_option("env", collect_dataset_options.env, "halfcheetah, hopper or walker2d")->required();
+  collect_dataset->add_option("kind", collect_dataset_options.kind, "random, medium, expert, medium-expert, medium-replay, full-replay")->required();
+  collect_dataset->add_option("--out", collect_dataset_options.out, "Output HDF5 file (must not exist unless --overwrite)")->required();
+  collect_dataset->add_option("--size", collect_dataset_options.size, "Rows (medium-expert: twice this)")->capture_default_str()->check(CLI::PositiveNumber);
+  collect_dataset->add_option("--seed", collect_dataset_options.seed, "Seed")->capture_default_str();
+  collect_dataset->add_option("--medium-policy", collect_dataset_options.medium_policy, "Actor file of the medium policy");
+  collect_dataset->add_option("--expert-policy", collect_dataset_options.expert_policy, "Actor file of the expert policy");
+  collect_dataset->add_option("--run", collect_dataset_options.run_dir, "A collect train directory (replay kinds)");
+  collect_dataset->add_option("--envs", collect_dataset_options.num_envs, "Parallel env copies (0 = all cores); the data does not depend on it")->capture_default_str();
+  collect_dataset->add_flag("--overwrite", collect_dataset_options.overwrite, "Replace an existing file");
 
   CLI::App* dataset_cmd = app.add_subcommand("dataset", "D4RL-format datasets");
   dataset_cmd->require_subcommand(1);
@@ -396,6 +455,11 @@ int main(int argc, char** argv) {
     if (bench->got_subcommand("update")) return run_bench_update(update_options, hidden, json);
     if (bench->got_subcommand("env")) return run_bench_env(env_bench_options, json);
     if (bench->got_subcommand("data")) return run_bench_data(data_bench_options, json);
+    if (collect_cmd->got_subcommand(collect_train)) {
+      if (medium_return_option->count() > 0) collect_train_options.medium_return = medium_return;
+      return run_collect_train(collect_train_options, collect_hidden);
+    }
+    if (collect_cmd->got_subcommand(collect_dataset)) return run_collect_dataset(collect_dataset_options);
     if (dataset_cmd->got_subcommand(dataset_info)) return run_dataset_info(dataset_options);
     if (dataset_cmd->got_subcommand(dataset_validate)) return run_dataset_validate(dataset_options);
     if (env_cmd->got_subcommand(env_list)) return run_env_list();

@@ -7,6 +7,31 @@
 
 namespace edac::data {
 
+namespace {
+
+// Uniform sampling with replacement of B rows; terminals may be stored as floats or flags.
+template <class Flag>
+void sample_rows(Rng& rng, int B, std::int64_t size, int O, int A, const float* obs, const float* next,
+                 const float* act, const float* rew, const Flag* term, SampledBatch& batch) {
+  require(B >= 1, "batch size must be at least 1");
+  batch.size = B;
+  batch.observations.resize(std::size_t(B) * O);
+  batch.next_observations.resize(std::size_t(B) * O);
+  batch.actions.resize(std::size_t(B) * A);
+  batch.rewards.resize(B);
+  batch.terminals.resize(B);
+  for (int b = 0; b < B; ++b) {
+    const std::size_t k = rng.below(static_cast<std::uint64_t>(size));
+    std::copy_n(obs + k * O, O, batch.observations.data() + std::size_t(b) * O);
+    std::copy_n(next + k * O, O, batch.next_observations.data() + std::size_t(b) * O);
+    std::copy_n(act + k * A, A, batch.actions.data() + std::size_t(b) * A);
+    batch.rewards[b] = rew[k];
+    batch.terminals[b] = static_cast<float>(term[k]);
+  }
+}
+
+}  // namespace
+
 TransitionSet qlearning_dataset(const D4rlDataset& d, bool terminate_on_end, int max_episode_steps) {
   TransitionSet t;
   t.obs_dim = d.obs_dim;
@@ -90,22 +115,81 @@ ReplayBuffer::ReplayBuffer(TransitionSet transitions) : t_(std::move(transitions
 }
 
 void ReplayBuffer::sample(Rng& rng, int B, SampledBatch& batch) const {
-  require(B >= 1, "batch size must be at least 1");
-  const int O = t_.obs_dim, A = t_.act_dim;
-  batch.size = B;
-  batch.observations.resize(std::size_t(B) * O);
-  batch.next_observations.resize(std::size_t(B) * O);
-  batch.actions.resize(std::size_t(B) * A);
-  batch.rewards.resize(B);
-  batch.terminals.resize(B);
-  for (int b = 0; b < B; ++b) {
-    const std::size_t k = rng.below(static_cast<std::uint64_t>(t_.size));
-    std::copy_n(t_.observations.data() + k * O, O, batch.observations.data() + std::size_t(b) * O);
-    std::copy_n(t_.next_observations.data() + k * O, O, batch.next_observations.data() + std::size_t(b) * O);
-    std::copy_n(t_.actions.data() + k * A, A, batch.actions.data() + std::size_t(b) * A);
-    batch.rewards[b] = t_.rewards[k];
-    batch.terminals[b] = t_.terminals[k];
-  }
+  sample_rows(rng, B, t_.size, t_.obs_dim, t_.act_dim, t_.observations.data(), t_.next_observations.data(),
+              t_.actions.data(), t_.rewards.data(), t_.terminals.data(), batch);
+}
+
+DatasetBuilder::DatasetBuilder(int obs_dim, int act_dim, int nq, int nv, std::int64_t reserve_rows) {
+  d_.obs_dim = obs_dim;
+  d_.act_dim = act_dim;
+  d_.nq = nq;
+  d_.nv = nv;
+  d_.has_next_observations = d_.has_timeouts = true;
+  const std::size_t r = static_cast<std::size_t>(reserve_rows);
+  d_.observations.reserve(r * obs_dim);
+  d_.next_observations.reserve(r * obs_dim);
+  d_.actions.reserve(r * act_dim);
+  d_.qpos.reserve(r * nq);
+  d_.qvel.reserve(r * nv);
+  d_.rewards.reserve(r);
+  d_.terminals.reserve(r);
+  d_.timeouts.reserve(r);
+  d_.action_log_probs.reserve(r);
+}
+
+void DatasetBuilder::append(const double* obs, const double* act, double reward, const double* next_obs, bool terminal,
+                            bool timeout, const double* qpos, const double* qvel, double log_prob) {
+  auto push = [](std::vector<float>& v, const double* x, int n) {
+    for (int i = 0; i < n; ++i) v.push_back(static_cast<float>(x[i]));
+  };
+  push(d_.observations, obs, d_.obs_dim);
+  push(d_.next_observations, next_obs, d_.obs_dim);
+  push(d_.actions, act, d_.act_dim);
+  push(d_.qpos, qpos, d_.nq);
+  push(d_.qvel, qvel, d_.nv);
+  d_.rewards.push_back(static_cast<float>(reward));
+  d_.terminals.push_back(terminal ? 1 : 0);
+  d_.timeouts.push_back(timeout ? 1 : 0);
+  d_.action_log_probs.push_back(static_cast<float>(log_prob));
+  ++d_.rows;
+}
+
+void DatasetBuilder::append_row(const D4rlDataset& f, std::int64_t i) {
+  const std::size_t k = static_cast<std::size_t>(i);
+  auto push = [](std::vector<float>& to, const std::vector<float>& from, std::size_t row, int width) {
+    if (width > 0 && !from.empty()) to.insert(to.end(), from.begin() + row * width, from.begin() + (row + 1) * width);
+  };
+  push(d_.observations, f.observations, k, d_.obs_dim);
+  push(d_.next_observations, f.next_observations, k, d_.obs_dim);
+  push(d_.actions, f.actions, k, d_.act_dim);
+  push(d_.qpos, f.qpos, k, d_.nq);
+  push(d_.qvel, f.qvel, k, d_.nv);
+  d_.rewards.push_back(f.rewards[k]);
+  d_.terminals.push_back(f.terminals[k]);
+  d_.timeouts.push_back(f.has_timeouts ? f.timeouts[k] : 0);
+  if (!f.action_log_probs.empty()) d_.action_log_probs.push_back(f.action_log_probs[k]);
+  ++d_.rows;
+}
+
+void DatasetBuilder::sample(Rng& rng, int B, SampledBatch& batch) const {
+  require(d_.rows >= 1, "cannot sample from an empty buffer");
+  sample_rows(rng, B, d_.rows, d_.obs_dim, d_.act_dim, d_.observations.data(), d_.next_observations.data(),
+              d_.actions.data(), d_.rewards.data(), d_.terminals.data(), batch);
+}
+
+void DatasetBuilder::truncate(std::int64_t rows) {
+  if (rows >= d_.rows) return;
+  const std::size_t r = static_cast<std::size_t>(rows);
+  d_.observations.resize(r * d_.obs_dim);
+  d_.next_observations.resize(r * d_.obs_dim);
+  d_.actions.resize(r * d_.act_dim);
+  d_.qpos.resize(r * d_.nq);
+  d_.qvel.resize(r * d_.nv);
+  d_.rewards.resize(r);
+  d_.terminals.resize(r);
+  d_.timeouts.resize(r);
+  d_.action_log_probs.resize(r);
+  d_.rows = rows;
 }
 
 }  // namespace edac::data

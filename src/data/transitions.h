@@ -59,4 +59,24 @@ class ReplayBuffer {
   TransitionSet t_;
 };
 
+// Builds a dataset row by row in insertion order (online training buffers, collected
+// datasets), and samples uniformly from the rows so far.
+class DatasetBuilder {
+ public:
+  DatasetBuilder(int obs_dim, int act_dim, int nq, int nv, std::int64_t reserve_rows = 0);
+  void append(const double* observation, const double* action, double reward, const double* next_observation,
+              bool terminal, bool timeout, const double* qpos, const double* qvel, double action_log_prob);
+  // Appends row i of another dataset with the same dimensions.
+  void append_row(const D4rlDataset& from, std::int64_t i);
+  std::int64_t rows() const { return d_.rows; }
+  // Uniform over the rows appended so far; next observation = the stored next_observations.
+  void sample(Rng& rng, int batch_size, SampledBatch& batch) const;
+  const D4rlDataset& dataset() const { return d_; }
+  // Keeps the first `rows` rows.
+  void truncate(std::int64_t rows);
+
+ private:
+  D4rlDataset d_;
+};
+
 }  // namespace edac::data

@@ -1,0 +1,81 @@
+// Making D4RL-style datasets on our environments (reference d4rl-and-envs.md §2).
+//
+// `collect_train`: online SAC (the SAC-N learner with N = 2 critics and eta = 0) with rlkit's
+// settings as D4RL used them: 2 × 256 networks, batch 256, lr 3e-4, γ 0.99, τ 5e-3, learned
+// temperature, 1000 uniform-random warm-up steps, one gradient step per env step. Every
+// `checkpoint_every` steps it evaluates the deterministic policy and saves the actor; it keeps
+// `medium.safetensors` (the first checkpoint whose evaluation return reaches medium_return)
+// and `expert.safetensors` (the best checkpoint), and writes the whole replay buffer in
+// insertion order as a D4RL file (`buffer.hdf5`, the full-replay data; its first
+// medium_step rows are the medium-replay data).
+//
+// `collect_dataset`: random (uniform actions), medium / expert (actions sampled from the
+// stochastic policy), medium-expert (medium up to its last complete episode, then expert,
+// cut to 2 × size), medium-replay / full-replay (from a collect_train run directory).
+// Episodes as D4RL's collect_data.py: timeouts at step 1000 (even if the robot also fell),
+// terminals otherwise; whole episodes appended, then the rows cut to `size`, so the last
+// episode is usually partial. Results depend only on the seed, not on the number of envs.
+#pragma once
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace edac::run {
+
+struct CollectTrainOptions {
+  std::string env;
+  std::int64_t steps = 1000000;
+  std::string out_dir;
+  std::uint64_t seed = 0;
+  int start_steps = 1000;
+  int batch_size = 256;
+  int checkpoint_every = 10000;
+  int eval_episodes = 5;
+  std::vector<int> hidden = {256, 256};
+  int threads = 0;
+  std::optional<double> medium_return;  // default: one third of D4RL's expert reference return
+  bool overwrite = false;
+};
+
+struct CheckpointRecord {
+  std::int64_t step = 0;
+  double eval_return = 0, normalized_score = 0;
+  std::string file;
+};
+
+struct CollectTrainResult {
+  std::vector<CheckpointRecord> checkpoints;
+  std::int64_t medium_step = -1;  // -1: the medium return was never reached
+  CheckpointRecord medium, expert;
+  double seconds = 0;
+};
+
+// `progress` (may be empty) is called after every checkpoint.
+CollectTrainResult collect_train(const CollectTrainOptions& options,
+                                 const std::function<void(const CheckpointRecord&)>& progress = {});
+
+struct CollectDatasetOptions {
+  std::string env;
+  std::string kind;  // random, medium, expert, medium-expert, medium-replay, full-replay
+  std::string out;
+  std::int64_t size = 1000000;
+  std::uint64_t seed = 0;
+  std::string medium_policy, expert_policy;  // actor files (medium, expert, medium-expert)
+  std::string run_dir;                       // a collect_train directory (medium-replay, full-replay)
+  int num_envs = 0;                          // 0: every core
+  bool overwrite = false;
+};
+
+struct CollectDatasetResult {
+  std::int64_t rows = 0, episodes = 0;
+  double mean_return = 0;  // complete episodes
+};
+
+CollectDatasetResult collect_dataset(const CollectDatasetOptions& options);
+
+// The kinds collect_dataset makes.
+const std::vector<std::string>& dataset_kinds();
+
+}  // namespace edac::run

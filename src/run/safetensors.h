@@ -1,0 +1,32 @@
+// The safetensors format (readable from Python with the `safetensors` package or a few lines of
+// plain code): 8 bytes little-endian header length, a JSON header mapping tensor names to
+// {"dtype", "shape", "data_offsets": [begin, end]} plus "__metadata__" (string → string), then
+// the raw little-endian data. edac writes F32 tensors.
+#pragma once
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace edac::run {
+
+struct Tensor {
+  std::vector<std::int64_t> shape;
+  std::vector<float> values;
+};
+
+struct TensorFile {
+  std::map<std::string, std::string> metadata;
+  std::map<std::string, Tensor> tensors;
+  const Tensor& at(const std::string& name, const std::string& path) const;
+};
+
+// Writes through a temporary file, fsync and rename: an existing file is replaced whole or not at all.
+void write_safetensors(const std::string& path, const TensorFile& file);
+// Throws edac::Error naming the file and the problem for a truncated or malformed file.
+TensorFile read_safetensors(const std::string& path);
+
+// Writes `bytes` to `path` atomically (temporary file in the same folder, fsync, rename).
+void write_file_atomically(const std::string& path, const std::string& bytes);
+
+}  // namespace edac::run

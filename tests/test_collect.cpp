@@ -1,0 +1,238 @@
+// Weights files, online SAC collection and the dataset recipes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.h"
+#include "core/rng.h"
+#include "data/d4rl.h"
+#include "data/transitions.h"
+#include "env/environment.h"
+#include "nn/actor.h"
+#include "run/collect.h"
+#include "run/policy_io.h"
+#include "run/safetensors.h"
+
+namespace edac {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("edac_test_collect_" + std::to_string(::getpid())) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir.parent_path());
+  return dir;
+}
+
+TEST(Safetensors, RoundTripAndCleanErrorsOnDamage) {
+  const auto path = (fresh_dir("st") += ".safetensors").string();
+  run::TensorFile f;
+  f.metadata["note"] = "hello";
+  f.tensors["a"] = {{2, 3}, {1, 2, 3, 4, 5, 6}};
+  f.tensors["b.c"] = {{1}, {-7.5f}};
+  run::write_safetensors(path, f);
+  // Header: 8-byte little-endian length, then JSON, data 8-byte aligned.
+  std::ifstream in(path, std::ios::binary);
+  unsigned char len[8];
+  in.read(reinterpret_cast<char*>(len), 8);
+  EXPECT_EQ((8 + len[0]) % 8, 0);
+  const auto back = run::read_safetensors(path);
+  EXPECT_EQ(back.metadata.at("note"), "hello");
+  EXPECT_EQ(back.tensors.at("a").shape, (std::vector<std::int64_t>{2, 3}));
+  EXPECT_EQ(back.tensors.at("a").values, f.tensors["a"].values);
+  EXPECT_EQ(back.tensors.at("b.c").values[0], -7.5f);
+
+  const auto size = fs::file_size(path);
+  fs::resize_file(path, size - 3);
+  EXPECT_THROW(run::read_safetensors(path), Error);
+  fs::resize_file(path, 5);
+  EXPECT_THROW(run::read_safetensors(path), Error);
+  std::ofstream(path, std::ios::binary) << std::string("\x10\0\0\0\0\0\0\0{not json at all", 24);
+  try {
+    run::read_safetensors(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("malformed safetensors header"), std::string::npos) << e.what();
+  }
+}
+
+TEST(PolicyIo, ActorRoundTripsWithNamedTensors) {
+  nn::TanhGaussianActor<float> actor(11, 3, {16, 8});
+  Rng rng(1, "init");
+  nn::init_actor_official(actor, rng);
+  for (auto& p : actor.params) p += float(rng.uniform(-0.1, 0.1));
+  const auto path = (fresh_dir("actor") += ".safetensors").string();
+  run::save_actor(path, actor, {{"env", "hopper"}});
+  std::map<std::string, std::string> meta;
+  const auto back = run::load_actor(path, &meta);
+  EXPECT_EQ(back.params, actor.params);
+  EXPECT_EQ(meta.at("env"), "hopper");
+  EXPECT_EQ(meta.at("hidden"), "16,8");
+  const auto file = run::read_safetensors(path);
+  EXPECT_EQ(file.tensors.at("actor.hidden.0.weight").shape, (std::vector<std::int64_t>{11, 16}));
+  EXPECT_EQ(file.tensors.at("actor.mean.weight").shape, (std::vector<std::int64_t>{8, 3}));
+  EXPECT_EQ(file.tensors.at("actor.log_std.bias").shape, (std::vector<std::int64_t>{3}));
+  // The mean head's weights are the first A output columns.
+  const auto& s = actor.shape;
+  EXPECT_EQ(file.tensors.at("actor.mean.weight").values[1 * 3 + 2], actor.params[s.weight_offset[2] + 1 * 6 + 2]);
+  EXPECT_EQ(file.tensors.at("actor.log_std.weight").values[1 * 3 + 2], actor.params[s.weight_offset[2] + 1 * 6 + 5]);
+  // A wrong shape is named.
+  auto broken = file;
+  broken.tensors["actor.hidden.1.bias"].shape = {7};
+  broken.tensors["actor.hidden.1.bias"].values.resize(7);
+  run::write_safetensors(path, broken);
+  try {
+    run::load_actor(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'actor.hidden.1.bias' has shape (7), expected (8)"), std::string::npos)
+        << e.what();
+  }
+}
+
+run::CollectTrainOptions tiny_train(const fs::path& dir, int threads) {
+  run::CollectTrainOptions o;
+  o.env = "hopper";
+  o.steps = 2500;
+  o.start_steps = 500;
+  o.batch_size = 64;
+  o.checkpoint_every = 1000;
+  o.eval_episodes = 2;
+  o.hidden = {32, 32};
+  o.threads = threads;
+  o.out_dir = dir.string();
+  o.medium_return = -1e9;  // the first checkpoint counts as medium
+  return o;
+}
+
+TEST(CollectTrain, WritesPoliciesAndBufferDeterministicallyWhateverTheThreads) {
+  const auto a = fresh_dir("train_a"), b = fresh_dir("train_b");
+  const auto ra = run::collect_train(tiny_train(a, 1));
+  const auto rb = run::collect_train(tiny_train(b, 2));
+  ASSERT_EQ(ra.checkpoints.size(), 3u);  // 1000, 2000 and the last step
+  EXPECT_EQ(ra.checkpoints.back().step, 2500);
+  EXPECT_EQ(ra.medium_step, 1000);
+  EXPECT_TRUE(fs::exists(a / "medium.safetensors"));
+  EXPECT_TRUE(fs::exists(a / "expert.safetensors"));
+  EXPECT_TRUE(fs::exists(a / "training_log.jsonl"));
+  const auto da = data::read_d4rl((a / "buffer.hdf5").string());
+  const auto db = data::read_d4rl((b / "buffer.hdf5").string());
+  EXPECT_EQ(da.rows, 2500);
+  EXPECT_EQ(da.observations, db.observations);
+  EXPECT_EQ(da.actions, db.actions);
+  EXPECT_EQ(run::load_actor((a / "expert.safetensors").string()).params,
+            run::load_actor((b / "expert.safetensors").string()).params);
+  EXPECT_NO_THROW(data::validate(da, data::ExpectedDims{11, 3, 6, 6}));
+  // Warm-up actions are uniform with log-prob −|A| ln 2; afterwards they come from the policy.
+  EXPECT_FLOAT_EQ(da.action_log_probs[10], float(-3 * std::log(2.0)));
+  EXPECT_NE(da.action_log_probs[2000], da.action_log_probs[10]);
+  // Refuses to overwrite the run directory.
+  EXPECT_THROW(run::collect_train(tiny_train(a, 1)), Error);
+}
+
+TEST(CollectDataset, RandomFollowsD4rlsEpisodeRulesAndReplaysFromQposQvel) {
+  const auto dir = fresh_dir("random");
+  fs::create_directories(dir);
+  run::CollectDatasetOptions o;
+  o.env = "halfcheetah";
+  o.kind = "random";
+  o.size = 2500;
+  o.num_envs = 1;
+  o.out = (dir / "one.hdf5").string();
+  const auto r = run::collect_dataset(o);
+  EXPECT_EQ(r.rows, 2500);
+  EXPECT_EQ(r.episodes, 2);
+  const auto d = data::read_d4rl(o.out);
+  EXPECT_EQ(d.metadata.at("kind"), "random");
+  // HalfCheetah never terminates: timeouts at rows 999 and 1999, then a partial episode.
+  for (std::int64_t i = 0; i < d.rows; ++i) {
+    EXPECT_EQ(d.terminals[i], 0);
+    EXPECT_EQ(d.timeouts[i], (i == 999 || i == 1999) ? 1 : 0) << i;
+  }
+  const auto episodes = data::split_episodes(d);
+  ASSERT_EQ(episodes.size(), 3u);
+  EXPECT_TRUE(episodes[2].partial);
+  EXPECT_FLOAT_EQ(d.action_log_probs[0], float(-6 * std::log(2.0)));
+  // D4RL's consistency check: the observation rebuilt from infos/qpos, infos/qvel matches.
+  auto e = env::make_env("halfcheetah");
+  for (std::int64_t i : {0, 1, 500, 1000, 2400}) {
+    env::State s{std::vector<double>(d.qpos.begin() + i * 9, d.qpos.begin() + (i + 1) * 9),
+                 std::vector<double>(d.qvel.begin() + i * 9, d.qvel.begin() + (i + 1) * 9)};
+    e->set_state(s);
+    const auto obs = e->observation();
+    double sq = 0;
+    for (int k = 0; k < 17; ++k) sq += (obs[k] - d.observations[i * 17 + k]) * (obs[k] - d.observations[i * 17 + k]);
+    EXPECT_LT(sq, 1e-8) << "row " << i;
+  }
+  // Rewards follow from consecutive x positions within an episode (float32 storage: 1e-3).
+  for (std::int64_t i : {3, 700, 1500}) {
+    double cost = 0;
+    for (int k = 0; k < 6; ++k) cost += d.actions[i * 6 + k] * d.actions[i * 6 + k];
+    EXPECT_NEAR(d.rewards[i], (d.qpos[(i + 1) * 9] - d.qpos[i * 9]) / 0.05 - 0.1 * cost, 1e-3) << i;
+  }
+  // The data does not depend on the number of envs; an existing file is not overwritten.
+  o.num_envs = 3;
+  o.out = (dir / "three.hdf5").string();
+  run::collect_dataset(o);
+  const auto d3 = data::read_d4rl(o.out);
+  EXPECT_EQ(d3.observations, d.observations);
+  EXPECT_EQ(d3.rewards, d.rewards);
+  const auto before = fs::file_size(o.out);
+  EXPECT_THROW(run::collect_dataset(o), Error);
+  EXPECT_EQ(fs::file_size(o.out), before);
+}
+
+TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
+  const auto run_dir = fresh_dir("kinds_run");
+  run::collect_train(tiny_train(run_dir, 2));
+  const auto dir = fresh_dir("kinds");
+  fs::create_directories(dir);
+  run::CollectDatasetOptions o;
+  o.env = "hopper";
+  o.size = 1500;
+  o.medium_policy = (run_dir / "medium.safetensors").string();
+  o.expert_policy = (run_dir / "expert.safetensors").string();
+  o.run_dir = run_dir.string();
+
+  o.kind = "medium";
+  o.out = (dir / "medium.hdf5").string();
+  run::collect_dataset(o);
+  const auto medium = data::read_d4rl(o.out);
+  EXPECT_EQ(medium.rows, 1500);
+  EXPECT_EQ(medium.metadata.at("policy"), "medium.safetensors");
+  EXPECT_NO_THROW(data::validate(medium, data::ExpectedDims{11, 3, 6, 6}));
+  // Hopper terminates: terminal rows are unhealthy states, and never also timeouts.
+  std::int64_t terminals = 0;
+  for (std::int64_t i = 0; i < medium.rows; ++i) {
+    terminals += medium.terminals[i];
+    EXPECT_FALSE(medium.terminals[i] && medium.timeouts[i]);
+  }
+  EXPECT_GT(terminals, 0);
+
+  o.kind = "medium-expert";
+  o.out = (dir / "me.hdf5").string();
+  run::collect_dataset(o);
+  const auto me = data::read_d4rl(o.out);
+  EXPECT_LE(me.rows, 3000);
+  EXPECT_GT(me.rows, 1500);
+
+  o.kind = "full-replay";
+  o.out = (dir / "full.hdf5").string();
+  EXPECT_EQ(run::collect_dataset(o).rows, 2500);
+  o.kind = "medium-replay";
+  o.out = (dir / "mr.hdf5").string();
+  EXPECT_EQ(run::collect_dataset(o).rows, 1000);  // the buffer until the medium checkpoint
+
+  o.kind = "expert";
+  o.expert_policy.clear();
+  o.out = (dir / "x.hdf5").string();
+  EXPECT_THROW(run::collect_dataset(o), Error);
+  o.kind = "superb";
+  EXPECT_THROW(run::collect_dataset(o), Error);
+}
+
+}  // namespace
+}  // namespace edac
