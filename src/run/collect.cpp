@@ -104,9 +104,27 @@ EpisodeData run_episode(env::Environment& e, ActorPolicy* policy, std::uint64_t 
   return out;
 }
 
+// A behaviour policy read once from its file, checked against the env.
+struct BehaviourPolicy {
+  nn::TanhGaussianActor<float> actor;
+  std::map<std::string, std::string> metadata;
+  std::string path;
+};
+
+BehaviourPolicy load_behaviour_policy(const std::string& path, const env::EnvSpec& s) {
+  BehaviourPolicy p;
+  p.path = path;
+  p.actor = load_actor(path, &p.metadata);
+  if (p.actor.obs_dim != s.obs_dim || p.actor.act_dim != s.act_dim)
+    throw Error(path + ": the policy is for obs " + std::to_string(p.actor.obs_dim) + " / act " +
+                std::to_string(p.actor.act_dim) + ", but " + s.name + " has " + std::to_string(s.obs_dim) + " / " +
+                std::to_string(s.act_dim));
+  return p;
+}
+
 // Whole episodes until `size` rows, then cut; episode j from episode_seed(seed, j), so the
-// rows do not depend on the number of env copies.
-data::DatasetBuilder collect_rows(const std::string& env_name, const std::string* policy_path, std::int64_t size,
+// rows do not depend on the number of env copies. policy nullptr: uniform random actions.
+data::DatasetBuilder collect_rows(const std::string& env_name, const BehaviourPolicy* policy, std::int64_t size,
                                   std::uint64_t seed, int num_envs, std::int64_t& complete_episodes,
                                   double& return_sum) {
   const int K = std::max(1, num_envs);
@@ -114,17 +132,9 @@ data::DatasetBuilder collect_rows(const std::string& env_name, const std::string
   std::vector<std::unique_ptr<ActorPolicy>> policies;
   for (int k = 0; k < K; ++k) {
     envs.push_back(env::make_env(env_name));
-    if (policy_path) policies.push_back(std::make_unique<ActorPolicy>(load_actor(*policy_path), true));
+    if (policy) policies.push_back(std::make_unique<ActorPolicy>(policy->actor, true));
   }
   const env::EnvSpec& s = envs[0]->spec();
-  if (policy_path) {
-    std::map<std::string, std::string> meta;
-    const auto actor = load_actor(*policy_path, &meta);
-    if (actor.obs_dim != s.obs_dim || actor.act_dim != s.act_dim)
-      throw Error(*policy_path + ": the policy is for obs " + std::to_string(actor.obs_dim) + " / act " +
-                  std::to_string(actor.act_dim) + ", but " + s.name + " has " + std::to_string(s.obs_dim) + " / " +
-                  std::to_string(s.act_dim));
-  }
   data::DatasetBuilder all(s.obs_dim, s.act_dim, s.nq, s.nv, size + s.max_episode_steps);
   ThreadPool pool(K, nn::init_kernel_thread);
   complete_episodes = 0;
@@ -132,7 +142,7 @@ data::DatasetBuilder collect_rows(const std::string& env_name, const std::string
   for (int first = 0; all.rows() < size; first += K) {
     std::vector<EpisodeData> batch(K, EpisodeData{data::DatasetBuilder(s.obs_dim, s.act_dim, s.nq, s.nv), 0.0});
     pool.run(K, [&](std::size_t k, int worker) {
-      batch[k] = run_episode(*envs[worker], policy_path ? policies[worker].get() : nullptr,
+      batch[k] = run_episode(*envs[worker], policy ? policies[worker].get() : nullptr,
                              env::episode_seed(seed, first + static_cast<int>(k)));
     });
     for (auto& ep : batch) {
@@ -306,23 +316,24 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
                 ".safetensors)");
   };
   double return_sum = 0;
+  const env::EnvSpec spec = env::env_spec(env_name);
   if (o.kind == "random" || o.kind == "medium" || o.kind == "expert") {
-    std::string policy;
-    if (o.kind != "random") policy = policy_for(o.kind == "medium" ? o.medium_policy : o.expert_policy, o.kind.c_str());
-    auto rows = collect_rows(env_name, o.kind == "random" ? nullptr : &policy, o.size, o.seed, K, result.episodes,
-                             return_sum);
+    std::optional<BehaviourPolicy> policy;
+    if (o.kind != "random")
+      policy = load_behaviour_policy(policy_for(o.kind == "medium" ? o.medium_policy : o.expert_policy, o.kind.c_str()),
+                                     spec);
+    auto rows = collect_rows(env_name, policy ? &*policy : nullptr, o.size, o.seed, K, result.episodes, return_sum);
     out = rows.dataset();
     out.metadata = base_metadata(env_name, o.kind, o.seed);
-    if (!policy.empty()) {
-      std::map<std::string, std::string> meta;
-      load_actor(policy, &meta);
+    if (policy) {
       out.metadata["algorithm"] = "SAC";
-      out.metadata["policy"] = fs::path(policy).filename().string();
-      if (meta.count("eval_return")) out.metadata["policy_return"] = meta["eval_return"];
-      if (meta.count("steps")) out.metadata["policy_steps"] = meta["steps"];
+      out.metadata["policy"] = fs::path(policy->path).filename().string();
+      if (policy->metadata.count("eval_return")) out.metadata["policy_return"] = policy->metadata["eval_return"];
+      if (policy->metadata.count("steps")) out.metadata["policy_steps"] = policy->metadata["steps"];
     }
   } else if (o.kind == "medium-expert") {
-    const std::string medium = policy_for(o.medium_policy, "medium"), expert = policy_for(o.expert_policy, "expert");
+    const BehaviourPolicy medium = load_behaviour_policy(policy_for(o.medium_policy, "medium"), spec);
+    const BehaviourPolicy expert = load_behaviour_policy(policy_for(o.expert_policy, "expert"), spec);
     std::int64_t e1 = 0, e2 = 0;
     double r1 = 0, r2 = 0;
     auto first = collect_rows(env_name, &medium, o.size, o.seed, K, e1, r1);
@@ -337,8 +348,8 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
     for (std::int64_t i = 0; i < b.rows && first.rows() < 2 * o.size; ++i) first.append_row(b, i);
     out = first.dataset();
     out.metadata = base_metadata(env_name, o.kind, o.seed);
-    out.metadata["medium_policy"] = fs::path(medium).filename().string();
-    out.metadata["expert_policy"] = fs::path(expert).filename().string();
+    out.metadata["medium_policy"] = fs::path(medium.path).filename().string();
+    out.metadata["expert_policy"] = fs::path(expert.path).filename().string();
     result.episodes = e1 + e2;
     return_sum = r1 + r2;
   } else {
