@@ -68,6 +68,7 @@ add_library(edac_engine STATIC
   src/algo/sac_n.cpp
   src/data/d4rl.cpp
   src/data/transitions.cpp
+  src/data/minari.cpp
   src/env/environment.cpp
   src/env/half_cheetah.cpp
   src/env/hopper.cpp

@@ -16,6 +16,7 @@
 #include "env/environment.h"
 #include "env/evaluate.h"
 #include "data/d4rl.h"
+#include "data/minari.h"
 #include "run/collect.h"
 #include "data/transitions.h"
 
@@ -220,7 +221,8 @@ struct DatasetOptions {
 
 // Loads and validates a dataset, against the named env or the one the file says it is for.
 edac::data::D4rlDataset load_checked(const DatasetOptions& o, std::optional<edac::env::EnvSpec>& spec) {
-  edac::data::D4rlDataset ds = edac::data::read_d4rl(o.file);
+  edac::data::D4rlDataset ds =
+      edac::data::is_minari(o.file) ? edac::data::read_minari(o.file) : edac::data::read_d4rl(o.file);
   const std::string env_name = !o.env.empty() ? o.env : ds.env;
   std::optional<edac::data::ExpectedDims> expected;
   if (!env_name.empty()) {
@@ -243,7 +245,8 @@ int run_dataset_validate(const DatasetOptions& o) {
 int run_dataset_info(const DatasetOptions& o) {
   std::optional<edac::env::EnvSpec> spec;
   const auto ds = load_checked(o, spec);
-  const auto transitions = edac::data::qlearning_dataset(ds);
+  const bool minari = ds.metadata.count("format") && ds.metadata.at("format") == "minari";
+  const auto transitions = minari ? edac::data::minari_transitions(ds) : edac::data::qlearning_dataset(ds);
   const auto episodes = edac::data::split_episodes(ds);
   const auto stats = edac::data::return_stats(episodes);
   long long terminals = 0, timeouts = 0;
@@ -258,6 +261,7 @@ int run_dataset_info(const DatasetOptions& o) {
                      {"env", spec ? spec->name : ds.env},
                      {"kind", ds.kind},
                      {"version", ds.version},
+                     {"format", minari ? "minari" : "d4rl"},
                      {"rows", ds.rows},
                      {"transitions", transitions.size},
                      {"episodes", stats.episodes},
