@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <filesystem>
 #include <optional>
 #include <sstream>
 
@@ -347,7 +348,26 @@ int run_collect_train(const edac::run::CollectTrainOptions& o, const std::string
   return 0;
 }
 
-int run_collect_dataset(const edac::run::CollectDatasetOptions& o) {
+// The shipped behaviour policy for env and kind: policies/<env>/<kind>.safetensors in the
+// current directory, else beside the executable's build folder (the repository root).
+std::string shipped_policy(const std::string& env, const std::string& kind) {
+  namespace fs = std::filesystem;
+  const fs::path rel = fs::path("policies") / edac::env::resolve_env_name(env) / (kind + ".safetensors");
+  if (fs::exists(rel)) return rel.string();
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (fs::path dir = exe.parent_path(); !dir.empty() && dir != dir.root_path(); dir = dir.parent_path())
+      if (fs::exists(dir / rel)) return (dir / rel).string();
+  }
+  return "";
+}
+
+int run_collect_dataset(edac::run::CollectDatasetOptions o) {
+  const bool needs_medium = o.kind == "medium" || o.kind == "medium-expert";
+  const bool needs_expert = o.kind == "expert" || o.kind == "medium-expert";
+  if (needs_medium && o.medium_policy.empty()) o.medium_policy = shipped_policy(o.env, "medium");
+  if (needs_expert && o.expert_policy.empty()) o.expert_policy = shipped_policy(o.env, "expert");
   const auto r = edac::run::collect_dataset(o);
   std::printf("%s: %s-%s, %lld rows, %lld complete episodes, mean return %.2f\n", o.out.c_str(), o.env.c_str(),
               o.kind.c_str(), static_cast<long long>(r.rows), static_cast<long long>(r.episodes), r.mean_return);
@@ -411,8 +431,8 @@ int main(int argc, char** argv) {
   collect_dataset->add_option("--out", collect_dataset_options.out, "Output HDF5 file (must not exist unless --overwrite)")->required();
   collect_dataset->add_option("--size", collect_dataset_options.size, "Rows (medium-expert: twice this)")->capture_default_str()->check(CLI::PositiveNumber);
   collect_dataset->add_option("--seed", collect_dataset_options.seed, "Seed")->capture_default_str();
-  collect_dataset->add_option("--medium-policy", collect_dataset_options.medium_policy, "Actor file of the medium policy");
-  collect_dataset->add_option("--expert-policy", collect_dataset_options.expert_policy, "Actor file of the expert policy");
+  collect_dataset->add_option("--medium-policy", collect_dataset_options.medium_policy, "Actor file of the medium policy (default: the shipped policies/<env>/medium.safetensors)");
+  collect_dataset->add_option("--expert-policy", collect_dataset_options.expert_policy, "Actor file of the expert policy (default: the shipped policies/<env>/expert.safetensors)");
   collect_dataset->add_option("--run", collect_dataset_options.run_dir, "A collect train directory (replay kinds)");
   collect_dataset->add_option("--envs", collect_dataset_options.num_envs, "Parallel env copies (0 = all cores); the data does not depend on it")->capture_default_str();
   collect_dataset->add_flag("--overwrite", collect_dataset_options.overwrite, "Replace an existing file");

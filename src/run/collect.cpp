@@ -312,8 +312,8 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
 
   auto policy_for = [&](const std::string& given, const char* which) {
     if (!given.empty()) return given;
-    throw Error("the " + o.kind + " dataset needs --" + which + "-policy FILE (e.g. policies/" + env_name + "/" + which +
-                ".safetensors)");
+    throw Error("the " + o.kind + " dataset needs a " + which + " policy: pass --" + which +
+                "-policy FILE (the shipped ones are policies/" + env_name + "/" + which + ".safetensors)");
   };
   double return_sum = 0;
   const env::EnvSpec spec = env::env_spec(env_name);
