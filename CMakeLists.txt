@@ -79,11 +79,12 @@ add_library(edac_engine STATIC
   src/run/safetensors.cpp
   src/run/policy_io.cpp
   src/run/collect.cpp
+  src/run/policy_api.cpp
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp
 )
-target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${DNNL_INCLUDE_DIR})
+target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src ${DNNL_INCLUDE_DIR})
 target_include_directories(edac_engine SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_options(edac_engine PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_engine PUBLIC ${HDF5_C_LIBRARIES} mujoco::mujoco ${DNNL_LIBRARY} OpenMP::OpenMP_CXX Threads::Threads nlohmann_json::nlohmann_json)
@@ -92,6 +93,11 @@ target_compile_definitions(edac_engine PUBLIC EDAC_VERSION="${PROJECT_VERSION}")
 add_executable(edac src/cli/main.cpp)
 target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11)
+
+# An application embedding a trained policy through the public API.
+add_executable(run_policy examples/run_policy.cpp)
+target_compile_options(run_policy PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
+target_link_libraries(run_policy PRIVATE edac_engine)
 
 enable_testing()
 add_executable(edac_tests
@@ -106,6 +112,7 @@ add_executable(edac_tests
   tests/test_env.cpp
   tests/test_data.cpp
   tests/test_collect.cpp
+  tests/test_policy_api.cpp
 )
 target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_tests PRIVATE edac_engine GTest::gtest)

@@ -1,0 +1,44 @@
+// Running a trained edac policy from C++: load an actor file (safetensors, as written by
+// `edac collect train` or `edac export`) and map observations to actions.
+//
+//   #include <edac/policy.h>
+//   edac::Policy policy = edac::Policy::load("policies/hopper/expert.safetensors");
+//   std::vector<float> action = policy.act(observation);   // deterministic: max_action · tanh(μ(s))
+//
+// Errors (a missing or malformed file, an observation of the wrong length or with non-finite
+// values) throw std::runtime_error with the reason. A Policy is not thread-safe: give each
+// thread its own copy.
+#pragma once
+#include <map>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace edac {
+
+class Policy {
+ public:
+  static Policy load(const std::string& path);
+  Policy(const Policy& other);
+  Policy& operator=(const Policy& other);
+  Policy(Policy&&) noexcept;
+  Policy& operator=(Policy&&) noexcept;
+  ~Policy();
+
+  int observation_dim() const;
+  int action_dim() const;
+  // The file's metadata (env, training steps, evaluation return, ...).
+  const std::map<std::string, std::string>& metadata() const;
+
+  // The deterministic action for one observation.
+  std::vector<float> act(std::span<const float> observation) const;
+  void act(std::span<const float> observation, std::span<float> action) const;
+
+ private:
+  struct Impl;
+  explicit Policy(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace edac

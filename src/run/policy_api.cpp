@@ -1,0 +1,61 @@
+// The public edac::Policy (include/edac/policy.h) over the actor kernels.
+#include <edac/policy.h>
+
+#include <cmath>
+
+#include "core/error.h"
+#include "nn/actor.h"
+#include "nn/gemm.h"
+#include "run/policy_io.h"
+
+namespace edac {
+
+struct Policy::Impl {
+  nn::TanhGaussianActor<float> actor;
+  mutable nn::ActorWorkspace<float> ws;
+  std::map<std::string, std::string> metadata;
+  Impl(nn::TanhGaussianActor<float> a, std::map<std::string, std::string> m)
+      : actor(std::move(a)), ws(actor, 1), metadata(std::move(m)) {}
+  Impl(const Impl& o) : actor(o.actor), ws(actor, 1), metadata(o.metadata) {}
+};
+
+Policy::Policy(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Policy::Policy(const Policy& other) : impl_(std::make_unique<Impl>(*other.impl_)) {}
+Policy& Policy::operator=(const Policy& other) {
+  if (this != &other) impl_ = std::make_unique<Impl>(*other.impl_);
+  return *this;
+}
+Policy::Policy(Policy&&) noexcept = default;
+Policy& Policy::operator=(Policy&&) noexcept = default;
+Policy::~Policy() = default;
+
+Policy Policy::load(const std::string& path) {
+  nn::init_kernel_thread();  // the GEMMs run on the calling thread
+  std::map<std::string, std::string> metadata;
+  auto actor = run::load_actor(path, &metadata);
+  return Policy(std::make_unique<Impl>(std::move(actor), std::move(metadata)));
+}
+
+int Policy::observation_dim() const { return impl_->actor.obs_dim; }
+int Policy::action_dim() const { return impl_->actor.act_dim; }
+const std::map<std::string, std::string>& Policy::metadata() const { return impl_->metadata; }
+
+void Policy::act(std::span<const float> observation, std::span<float> action) const {
+  if (static_cast<int>(observation.size()) != observation_dim())
+    throw Error("policy: observation has " + std::to_string(observation.size()) + " values, expected " +
+                std::to_string(observation_dim()));
+  if (static_cast<int>(action.size()) != action_dim())
+    throw Error("policy: action buffer has " + std::to_string(action.size()) + " values, expected " +
+                std::to_string(action_dim()));
+  for (std::size_t i = 0; i < observation.size(); ++i)
+    if (!std::isfinite(observation[i])) throw Error("policy: observation[" + std::to_string(i) + "] is not finite");
+  nn::actor_deterministic(impl_->actor, 1, observation.data(), impl_->ws, action.data());
+}
+
+std::vector<float> Policy::act(std::span<const float> observation) const {
+  std::vector<float> action(action_dim());
+  act(observation, action);
+  return action;
+}
+
+}  // namespace edac
