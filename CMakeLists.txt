@@ -80,6 +80,7 @@ add_library(edac_engine STATIC
   src/run/policy_io.cpp
   src/run/collect.cpp
   src/run/policy_api.cpp
+  src/run/evaluation.cpp
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp

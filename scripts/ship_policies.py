@@ -43,6 +43,13 @@ def sampled_return(env, kind, policy):
     return int(m.group(1)), float(m.group(2))
 
 
+def deterministic_eval(policy):
+    out = subprocess.run([EDAC, "eval", policy, "--episodes", "10", "--seed", "42", "--json"],
+                         check=True, capture_output=True, text=True).stdout
+    d = json.loads(out)
+    return d["mean_return"], d["std_return"], d["normalized_score"]
+
+
 def main():
     rows = []
     for run in sys.argv[1:]:
@@ -61,9 +68,11 @@ def main():
             dst = os.path.join(ROOT, "policies", env, f"{kind}.safetensors")
             shutil.copyfile(src, dst)
             episodes, ret = sampled_return(env, kind, dst)
+            eval10, eval10_std, eval10_norm = deterministic_eval(dst)
             rows.append({"env": env, "kind": kind, "step": rec["step"], "seed": seed, "eval_return": rec["eval_return"],
                          "eval_norm": normalised(env, rec["eval_return"]), "sampled_return": ret,
                          "sampled_norm": normalised(env, ret), "episodes": episodes,
+                         "eval10": eval10, "eval10_std": eval10_std, "eval10_norm": eval10_norm,
                          "note": "" if kind == "expert" or reached else "threshold not reached: closest to 1/3 of best",
                          "run_steps": log[-1]["step"], "seconds": log[-1]["seconds"]})
     with open(os.path.join(ROOT, "policies", "README.md"), "w") as f:
@@ -71,11 +80,13 @@ def main():
         f.write("Trained on the 2-core development machine with `edac collect train` (online SAC, N = 2, rlkit "
                 "settings, 2 × 256 networks, one thread per run). `edac collect dataset ENV KIND` uses them "
                 "by default. Written by `scripts/ship_policies.py`.\n\n")
-        f.write("| env | kind | checkpoint step | command that rebuilds it exactly | eval return (deterministic, 5 ep.) "
-                "| normalised | data return (sampled actions) | normalised | note |\n|---|---|---|---|---|---|---|---|---|\n")
+        f.write("| env | kind | checkpoint step | command that rebuilds it exactly | training eval (deterministic, 5 ep.) "
+                "| `edac eval` (deterministic, 10 ep., seed 42) | normalised | data return (sampled actions) | normalised "
+                "| note |\n|---|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:
             cmd = f"`edac collect train {r['env']} --steps {r['step']} --seed {r['seed']} --out DIR`"
-            f.write(f"| {r['env']} | {r['kind']} | {r['step']} | {cmd} | {r['eval_return']:.1f} | {r['eval_norm']:.1f} "
+            f.write(f"| {r['env']} | {r['kind']} | {r['step']} | {cmd} | {r['eval_return']:.1f} "
+                    f"| {r['eval10']:.1f} ± {r['eval10_std']:.1f} | {r['eval10_norm']:.1f} "
                     f"| {r['sampled_return']:.1f} ({r['episodes']} ep.) | {r['sampled_norm']:.1f} | {r['note']} |\n")
         f.write("\nD4RL's reference returns (normalised 0 and 100): "
                 + ", ".join(f"{e} {lo:g} / {hi:g}" for e, (lo, hi) in REF.items())

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <sstream>
 
@@ -19,6 +20,8 @@
 #include "data/d4rl.h"
 #include "data/minari.h"
 #include "run/collect.h"
+#include "run/evaluation.h"
+#include "run/policy_io.h"
 #include "data/transitions.h"
 
 namespace {
@@ -374,6 +377,44 @@ int run_collect_dataset(edac::run::CollectDatasetOptions o) {
   return 0;
 }
 
+struct EvalOptions {
+  std::string policy, env;
+  int episodes = 10;
+  std::uint64_t seed = 42;
+  int envs = 0;
+  bool stochastic = false;
+  bool json = false;
+};
+
+int run_eval(const EvalOptions& o) {
+  std::map<std::string, std::string> meta;
+  const auto actor = edac::run::load_actor(o.policy, &meta);
+  const std::string env = !o.env.empty() ? o.env : meta.count("env") ? meta["env"] : "";
+  if (env.empty()) throw edac::Error(o.policy + ": the file names no env; pass --env NAME");
+  const auto spec = edac::env::env_spec(env);
+  if (spec.obs_dim != actor.obs_dim || spec.act_dim != actor.act_dim)
+    throw edac::Error(o.policy + ": the policy is for obs " + std::to_string(actor.obs_dim) + " / act " +
+                      std::to_string(actor.act_dim) + ", but " + spec.name + " has " + std::to_string(spec.obs_dim) +
+                      " / " + std::to_string(spec.act_dim));
+  const auto r = edac::run::evaluate_actor(actor, env, o.episodes, o.seed, o.envs > 0 ? o.envs : edac::available_cores(),
+                                           o.stochastic);
+  if (o.json) {
+    nlohmann::json j{{"policy", o.policy}, {"env", r.env}, {"episodes", o.episodes}, {"seed", o.seed},
+                     {"stochastic", o.stochastic}, {"mean_return", r.mean_return}, {"std_return", r.std_return},
+                     {"normalized_score", r.mean_normalized_score}, {"std_normalized_score", r.std_normalized_score},
+                     {"mean_length", r.mean_length}};
+    j["returns"] = nlohmann::json::array();
+    for (const auto& e : r.episodes) j["returns"].push_back(e.episode_return);
+    std::cout << j.dump() << "\n";
+    return 0;
+  }
+  std::printf("%s on %s, %d episodes (%s actions, seed %llu): return %.2f +- %.2f, normalised %.2f +- %.2f, length %.0f\n",
+              o.policy.c_str(), r.env.c_str(), o.episodes, o.stochastic ? "sampled" : "deterministic",
+              static_cast<unsigned long long>(o.seed), r.mean_return, r.std_return, r.mean_normalized_score,
+              r.std_normalized_score, r.mean_length);
+  return 0;
+}
+
 std::string mj_version_string() {
   const int v = edac::env::mujoco_version();
   return std::to_string(v / 100) + "." + std::to_string(v / 10 % 10) + "." + std::to_string(v % 10);
@@ -437,6 +478,16 @@ int main(int argc, char** argv) {
   collect_dataset->add_option("--envs", collect_dataset_options.num_envs, "Parallel env copies (0 = all cores); the data does not depend on it")->capture_default_str();
   collect_dataset->add_flag("--overwrite", collect_dataset_options.overwrite, "Replace an existing file");
 
+  EvalOptions eval_options;
+  CLI::App* eval_cmd = app.add_subcommand("eval", "Evaluate a policy (an actor file) in its environment");
+  eval_cmd->add_option("policy", eval_options.policy, "Actor file (.safetensors)")->required();
+  eval_cmd->add_option("--env", eval_options.env, "Environment (default: the file's metadata)");
+  eval_cmd->add_option("--episodes", eval_options.episodes, "Episodes")->capture_default_str()->check(CLI::PositiveNumber);
+  eval_cmd->add_option("--seed", eval_options.seed, "Seed (CORL's eval_seed is 42)")->capture_default_str();
+  eval_cmd->add_option("--envs", eval_options.envs, "Parallel env copies (0 = all cores)")->capture_default_str();
+  eval_cmd->add_flag("--stochastic", eval_options.stochastic, "Sample actions instead of tanh(mean)");
+  eval_cmd->add_flag("--json", eval_options.json, "Print one JSON object");
+
   CLI::App* dataset_cmd = app.add_subcommand("dataset", "D4RL-format datasets");
   dataset_cmd->require_subcommand(1);
   DatasetOptions dataset_options;
@@ -484,6 +535,7 @@ int main(int argc, char** argv) {
       return run_collect_train(collect_train_options, collect_hidden);
     }
     if (collect_cmd->got_subcommand(collect_dataset)) return run_collect_dataset(collect_dataset_options);
+    if (app.got_subcommand(eval_cmd)) return run_eval(eval_options);
     if (dataset_cmd->got_subcommand(dataset_info)) return run_dataset_info(dataset_options);
     if (dataset_cmd->got_subcommand(dataset_validate)) return run_dataset_validate(dataset_options);
     if (env_cmd->got_subcommand(env_list)) return run_env_list();

@@ -14,44 +14,13 @@
 #include "env/environment.h"
 #include "env/evaluate.h"
 #include "nn/gemm.h"
+#include "run/evaluation.h"
 #include "run/policy_io.h"
 
 namespace edac::run {
 namespace fs = std::filesystem;
 
 namespace {
-
-// A policy for the evaluator and the collectors: deterministic tanh(μ), or sampled from the
-// tanh-Gaussian with noise from a stream seeded per episode.
-class ActorPolicy final : public env::Policy {
- public:
-  ActorPolicy(nn::TanhGaussianActor<float> actor, bool stochastic)
-      : actor_(std::move(actor)), ws_(actor_, 1), stochastic_(stochastic), obs_(actor_.obs_dim), act_(actor_.act_dim),
-        noise_(actor_.act_dim) {}
-  void reset(std::uint64_t episode_seed) override { rng_ = Rng(episode_seed, "behaviour_noise"); }
-  void act(std::span<const double> observation, std::span<double> action) override {
-    for (int i = 0; i < actor_.obs_dim; ++i) obs_[i] = static_cast<float>(observation[i]);
-    if (stochastic_) {
-      for (auto& e : noise_) e = static_cast<float>(rng_.normal());
-      float log_prob = 0;
-      nn::actor_sample(actor_, 1, obs_.data(), noise_.data(), ws_, act_.data(), actor_.act_dim, &log_prob);
-      last_log_prob_ = log_prob;
-    } else {
-      nn::actor_deterministic(actor_, 1, obs_.data(), ws_, act_.data());
-      last_log_prob_ = 0;
-    }
-    for (int k = 0; k < actor_.act_dim; ++k) action[k] = act_[k];
-  }
-  double last_log_prob() const { return last_log_prob_; }
-
- private:
-  nn::TanhGaussianActor<float> actor_;
-  nn::ActorWorkspace<float> ws_;
-  bool stochastic_;
-  std::vector<float> obs_, act_, noise_;
-  Rng rng_;
-  double last_log_prob_ = 0;
-};
 
 void prepare_output(const fs::path& path, bool is_dir, bool overwrite) {
   if (fs::exists(path)) {
@@ -241,9 +210,7 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const std::functi
 
     if (step % o.checkpoint_every == 0 || step == o.steps) {
       const auto snapshot = learner.actor();
-      const auto eval = env::evaluate(
-          o.env, [&](const env::EnvSpec&) { return std::make_unique<ActorPolicy>(snapshot, false); }, o.eval_episodes,
-          o.seed + 7777, std::min(threads, o.eval_episodes), nn::init_kernel_thread);
+      const auto eval = evaluate_actor(snapshot, o.env, o.eval_episodes, o.seed + 7777, std::min(threads, o.eval_episodes));
       CheckpointRecord rec;
       rec.step = step;
       rec.eval_return = eval.mean_return;
