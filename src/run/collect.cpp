@@ -39,15 +39,10 @@ void mark(const env::StepResult& r, int steps_in_episode, int max_steps, bool& t
   terminal = r.terminated && !timeout;
 }
 
-// One episode of `policy` (nullptr: uniform random actions) from `seed`.
-struct EpisodeData {
-  data::DatasetBuilder rows;
-  double episode_return = 0;
-};
-
-EpisodeData run_episode(env::Environment& e, ActorPolicy* policy, std::uint64_t seed) {
+// The rows of one episode of `policy` (nullptr: uniform random actions) from `seed`.
+data::DatasetBuilder run_episode(env::Environment& e, ActorPolicy* policy, std::uint64_t seed) {
   const env::EnvSpec& s = e.spec();
-  EpisodeData out{data::DatasetBuilder(s.obs_dim, s.act_dim, s.nq, s.nv, s.max_episode_steps), 0.0};
+  data::DatasetBuilder out(s.obs_dim, s.act_dim, s.nq, s.nv, s.max_episode_steps);
   std::vector<double> obs = e.reset(seed), action(s.act_dim);
   Rng random(seed, "random_actions");
   if (policy) policy->reset(seed);
@@ -64,9 +59,8 @@ EpisodeData run_episode(env::Environment& e, ActorPolicy* policy, std::uint64_t 
     const env::StepResult r = e.step(action);
     bool terminal = false, timeout = false;
     mark(r, t, s.max_episode_steps, terminal, timeout);
-    out.rows.append(obs.data(), action.data(), r.reward, r.observation.data(), terminal, timeout, before.qpos.data(),
+    out.append(obs.data(), action.data(), r.reward, r.observation.data(), terminal, timeout, before.qpos.data(),
                     before.qvel.data(), log_prob);
-    out.episode_return += r.reward;
     if (r.done()) break;
     obs = r.observation;
   }
@@ -94,8 +88,7 @@ BehaviourPolicy load_behaviour_policy(const std::string& path, const env::EnvSpe
 // Whole episodes until `size` rows, then cut; episode j from episode_seed(seed, j), so the
 // rows do not depend on the number of env copies. policy nullptr: uniform random actions.
 data::DatasetBuilder collect_rows(const std::string& env_name, const BehaviourPolicy* policy, std::int64_t size,
-                                  std::uint64_t seed, int num_envs, std::int64_t& complete_episodes,
-                                  double& return_sum) {
+                                  std::uint64_t seed, int num_envs) {
   const int K = std::max(1, num_envs);
   std::vector<std::unique_ptr<env::Environment>> envs;
   std::vector<std::unique_ptr<ActorPolicy>> policies;
@@ -106,22 +99,16 @@ data::DatasetBuilder collect_rows(const std::string& env_name, const BehaviourPo
   const env::EnvSpec& s = envs[0]->spec();
   data::DatasetBuilder all(s.obs_dim, s.act_dim, s.nq, s.nv, size + s.max_episode_steps);
   ThreadPool pool(K, nn::init_kernel_thread);
-  complete_episodes = 0;
-  return_sum = 0;
   for (int first = 0; all.rows() < size; first += K) {
-    std::vector<EpisodeData> batch(K, EpisodeData{data::DatasetBuilder(s.obs_dim, s.act_dim, s.nq, s.nv), 0.0});
+    std::vector<data::DatasetBuilder> batch(K, data::DatasetBuilder(s.obs_dim, s.act_dim, s.nq, s.nv));
     pool.run(K, [&](std::size_t k, int worker) {
       batch[k] = run_episode(*envs[worker], policy ? policies[worker].get() : nullptr,
                              env::episode_seed(seed, first + static_cast<int>(k)));
     });
     for (auto& ep : batch) {
       if (all.rows() >= size) break;
-      const auto& d = ep.rows.dataset();
+      const auto& d = ep.dataset();
       for (std::int64_t i = 0; i < d.rows; ++i) all.append_row(d, i);
-      if (all.rows() <= size) {
-        ++complete_episodes;
-        return_sum += ep.episode_return;
-      }
     }
   }
   all.truncate(size);
@@ -282,14 +269,13 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
     throw Error("the " + o.kind + " dataset needs a " + which + " policy: pass --" + which +
                 "-policy FILE (the shipped ones are policies/" + env_name + "/" + which + ".safetensors)");
   };
-  double return_sum = 0;
   const env::EnvSpec spec = env::env_spec(env_name);
   if (o.kind == "random" || o.kind == "medium" || o.kind == "expert") {
     std::optional<BehaviourPolicy> policy;
     if (o.kind != "random")
       policy = load_behaviour_policy(policy_for(o.kind == "medium" ? o.medium_policy : o.expert_policy, o.kind.c_str()),
                                      spec);
-    auto rows = collect_rows(env_name, policy ? &*policy : nullptr, o.size, o.seed, K, result.episodes, return_sum);
+    auto rows = collect_rows(env_name, policy ? &*policy : nullptr, o.size, o.seed, K);
     out = rows.dataset();
     out.metadata = base_metadata(env_name, o.kind, o.seed);
     if (policy) {
@@ -301,10 +287,8 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
   } else if (o.kind == "medium-expert") {
     const BehaviourPolicy medium = load_behaviour_policy(policy_for(o.medium_policy, "medium"), spec);
     const BehaviourPolicy expert = load_behaviour_policy(policy_for(o.expert_policy, "expert"), spec);
-    std::int64_t e1 = 0, e2 = 0;
-    double r1 = 0, r2 = 0;
-    auto first = collect_rows(env_name, &medium, o.size, o.seed, K, e1, r1);
-    auto second = collect_rows(env_name, &expert, o.size, o.seed + 1, K, e2, r2);
+    auto first = collect_rows(env_name, &medium, o.size, o.seed, K);
+    auto second = collect_rows(env_name, &expert, o.size, o.seed + 1, K);
     // stitch_dataset.py: the first file up to the end of its last complete episode, then the second, cut to 2 × size.
     const auto& a = first.dataset();
     std::int64_t keep = 0;
@@ -317,8 +301,6 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
     out.metadata = base_metadata(env_name, o.kind, o.seed);
     out.metadata["medium_policy"] = fs::path(medium.path).filename().string();
     out.metadata["expert_policy"] = fs::path(expert.path).filename().string();
-    result.episodes = e1 + e2;
-    return_sum = r1 + r2;
   } else {
     require(!o.run_dir.empty(), "the " + o.kind + " dataset comes from a `edac collect train` run: pass --run DIR");
     const fs::path run(o.run_dir);
@@ -336,13 +318,11 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
     out = b.dataset();
     out.metadata = base_metadata(env_name, o.kind, o.seed);
     out.metadata["algorithm"] = "SAC";
-    const auto episodes = data::split_episodes(out);
-    const auto stats = data::return_stats(episodes);
-    result.episodes = stats.episodes;
-    return_sum = stats.mean * stats.episodes;
   }
+  const auto stats = data::return_stats(data::split_episodes(out));
   result.rows = out.rows;
-  result.mean_return = result.episodes > 0 ? return_sum / result.episodes : 0;
+  result.episodes = stats.episodes;
+  result.mean_return = stats.mean;
   data::write_d4rl(o.out, out);
   return result;
 }
