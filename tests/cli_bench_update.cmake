@@ -1,3 +1,4 @@
+include(${CMAKE_CURRENT_LIST_DIR}/cli_common.cmake)
 # `edac bench update --json` prints one JSON object with the documented keys and sane values.
 execute_process(COMMAND ${EDAC} bench update --num-critics 3 --eta 1 --batch 16 --hidden 32,32
                         --obs-dim 5 --act-dim 2 --threads 2 --seconds 0.3 --json
@@ -5,16 +6,5 @@ execute_process(COMMAND ${EDAC} bench update --num-critics 3 --eta 1 --batch 16 
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "edac bench update failed (${rc}): ${err}")
 endif()
-foreach(key updates_per_s gflops_per_s peak_rss_mb gflop_per_update)
-  string(JSON value ERROR_VARIABLE json_error GET "${out}" ${key})
-  if(json_error)
-    message(FATAL_ERROR "missing key ${key} in: ${out}")
-  endif()
-  if(NOT value GREATER 0)
-    message(FATAL_ERROR "${key} = ${value} is not positive in: ${out}")
-  endif()
-endforeach()
-string(JSON threads GET "${out}" threads)
-if(NOT threads EQUAL 2)
-  message(FATAL_ERROR "threads = ${threads}, expected 2")
-endif()
+expect_json_positive("${out}" updates_per_s gflops_per_s peak_rss_mb gflop_per_update)
+expect_json_values("${out}" "threads=2")

@@ -1,3 +1,4 @@
+include(${CMAKE_CURRENT_LIST_DIR}/cli_common.cmake)
 # A file written by h5py the way D4RL writes them: `edac dataset info` reads it as D4RL does.
 file(MAKE_DIRECTORY ${WORK})
 set(file ${WORK}/hopper_medium-v2.hdf5)
@@ -11,14 +12,8 @@ if(NOT rc EQUAL 0)
 endif()
 # 25 rows; qlearning_dataset drops the last row and the timed-out row 19: 23 transitions.
 # Two complete episodes of 10 rows at reward 2 (return 20), a partial tail of 5 rows.
-foreach(pair "rows;25" "transitions;23" "episodes;2" "terminals;1" "timeouts;1" "mean_return;20" "env;hopper" "kind;medium")
-  list(GET pair 0 key)
-  list(GET pair 1 expected)
-  string(JSON value GET "${out}" ${key})
-  if(NOT value STREQUAL expected AND NOT value EQUAL expected)
-    message(FATAL_ERROR "${key} = ${value}, expected ${expected}: ${out}")
-  endif()
-endforeach()
+expect_json_values("${out}" "rows=25" "transitions=23" "episodes=2" "terminals=1" "timeouts=1" "mean_return=20"
+                   "env=hopper" "kind=medium")
 string(JSON score GET "${out}" normalized_score)
 # 100 · (20 + 20.272305) / (3234.3 + 20.272305) = 1.2374
 if(score LESS 1.23 OR score GREATER 1.245)
@@ -46,14 +41,8 @@ execute_process(COMMAND ${EDAC} dataset info ${WORK}/minari --json RESULT_VARIAB
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "minari info failed: ${err}")
 endif()
-foreach(pair "format;minari" "rows;13" "transitions;13" "episodes;3" "terminals;1" "timeouts;2" "env;hopper" "kind;medium")
-  list(GET pair 0 key)
-  list(GET pair 1 expected)
-  string(JSON value GET "${out}" ${key})
-  if(NOT value STREQUAL expected AND NOT value EQUAL expected)
-    message(FATAL_ERROR "minari ${key} = ${value}, expected ${expected}: ${out}")
-  endif()
-endforeach()
+expect_json_values("${out}" "format=minari" "rows=13" "transitions=13" "episodes=3" "terminals=1" "timeouts=2"
+                   "env=hopper" "kind=medium")
 # Mean over complete episodes of the returns 4·1, 6·2, 3·3.
 string(JSON mean GET "${out}" mean_return)
 if(mean LESS 8.332 OR mean GREATER 8.334)

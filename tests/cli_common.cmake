@@ -1,0 +1,30 @@
+# Helpers shared by the command-line tests.
+
+# Fails unless every "key;expected" pair matches the JSON object (numbers compared as numbers).
+function(expect_json_values json)
+  foreach(pair ${ARGN})
+    string(REPLACE "=" ";" pair "${pair}")
+    list(GET pair 0 key)
+    list(GET pair 1 expected)
+    string(JSON value ERROR_VARIABLE json_error GET "${json}" ${key})
+    if(json_error)
+      message(FATAL_ERROR "missing key ${key} in: ${json}")
+    endif()
+    if(NOT value STREQUAL expected AND NOT value EQUAL expected)
+      message(FATAL_ERROR "${key} = ${value}, expected ${expected}: ${json}")
+    endif()
+  endforeach()
+endfunction()
+
+# Fails unless every key exists in the JSON object with a value greater than zero.
+function(expect_json_positive json)
+  foreach(key ${ARGN})
+    string(JSON value ERROR_VARIABLE json_error GET "${json}" ${key})
+    if(json_error)
+      message(FATAL_ERROR "missing key ${key} in: ${json}")
+    endif()
+    if(NOT value GREATER 0)
+      message(FATAL_ERROR "${key} = ${value} is not positive in: ${json}")
+    endif()
+  endforeach()
+endfunction()
