@@ -151,11 +151,11 @@ void SacN<T>::check_batch(const Batch<T>& batch) const {
 }
 
 template <class T>
-void SacN<T>::check_noise(const UpdateNoise<T>& noise) const {
+void SacN<T>::check_noise(const UpdateNoise<T>& noise, UpdateOrder order) const {
   const std::size_t expected = static_cast<std::size_t>(B_) * A_;
   require(noise.policy.size() == expected && noise.next.size() == expected,
           "update noise must hold batch_size × act_dim values per sample set");
-  require(config_.order != UpdateOrder::corl || noise.alpha.size() == expected,
+  require(order != UpdateOrder::corl || noise.alpha.size() == expected,
           "the corl update order needs a third noise set for the α loss");
 }
 
@@ -455,7 +455,7 @@ UpdateStats SacN<T>::update(const Batch<T>& batch) {
 template <class T>
 UpdateStats SacN<T>::update(const Batch<T>& batch, const UpdateNoise<T>& noise) {
   check_batch(batch);
-  check_noise(noise);
+  check_noise(noise, config_.order);
   UpdateStats stats = config_.order == UpdateOrder::official ? update_official(batch, noise) : update_corl(batch, noise);
   stats.step = ++step_;
   return stats;
@@ -509,8 +509,7 @@ void SacN<T>::gradients_official(const Batch<T>& batch, const UpdateNoise<T>& no
 template <class T>
 Gradients<T> SacN<T>::compute_gradients(const Batch<T>& batch, const UpdateNoise<T>& noise) {
   check_batch(batch);
-  require(noise.policy.size() == static_cast<std::size_t>(B_) * A_ && noise.next.size() == noise.policy.size(),
-          "update noise must hold batch_size × act_dim values per sample set");
+  check_noise(noise, UpdateOrder::official);  // the gradients are the official order's
   Gradients<T> out;
   gradients_official(batch, noise, alpha(), out.losses, &out.log_alpha);
   out.actor.assign(actor_grads_.begin(), actor_grads_.end());

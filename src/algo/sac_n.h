@@ -147,7 +147,8 @@ class SacN {
   };
 
   void check_batch(const Batch<T>& batch) const;
-  void check_noise(const UpdateNoise<T>& noise) const;
+  // The corl order needs the third (α) noise set too.
+  void check_noise(const UpdateNoise<T>& noise, UpdateOrder order) const;
   void load_inputs(const Batch<T>& batch);
   void sample_policy(const T* obs, const std::vector<T>& noise, nn::ActorWorkspace<T>& ws, T* x, T* log_prob);
 
