@@ -93,6 +93,7 @@ add_library(edac_engine STATIC
   src/env/evaluate.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/env_models.cpp
   src/run/safetensors.cpp
+  src/run/state_io.cpp
   src/run/train_config.cpp
   src/run/train.cpp
   src/run/tensorboard.cpp
@@ -111,7 +112,7 @@ target_compile_options(edac_engine PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_engine PUBLIC ${HDF5_C_LIBRARIES} mujoco::mujoco ${DNNL_LIBRARY} OpenMP::OpenMP_CXX Threads::Threads nlohmann_json::nlohmann_json yaml-cpp)
 target_compile_definitions(edac_engine PUBLIC EDAC_VERSION="${PROJECT_VERSION}")
 
-add_executable(edac src/cli/main.cpp src/cli/train_commands.cpp)
+add_executable(edac src/cli/main.cpp src/cli/train_commands.cpp src/cli/stop_signals.cpp)
 target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11)
 
@@ -162,3 +163,6 @@ foreach(algorithm edac sac-n cql bc)
 endforeach()
 add_test(NAME train_signals COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/train_signal_test.py
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/train_signals)
+# edac collect train stopped at random moments and resumed, or extended: the same bytes.
+add_test(NAME collect_resume COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/collect_resume_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/collect_resume)

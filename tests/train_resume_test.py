@@ -8,6 +8,7 @@ EDAC_RESUME_TEST_SEED)."""
 import json
 import os
 import random
+import re
 import shutil
 import signal
 import struct
@@ -63,8 +64,9 @@ def main():
     finished = False
     first = True
     while not finished:
+        # A kill during the first checkpoint's write leaves only its temporary file.
         has_checkpoint = os.path.isdir(os.path.join(stopped, "checkpoints")) and any(
-            n.startswith("step_") for n in os.listdir(os.path.join(stopped, "checkpoints")))
+            re.fullmatch(r"step_\d+\.safetensors", n) for n in os.listdir(os.path.join(stopped, "checkpoints")))
         if first or not has_checkpoint:
             command = [edac, "train", *args, "--run_dir", stopped, "--overwrite"]
         else:

@@ -12,6 +12,7 @@
 #include "core/thread_pool.h"
 
 #include "bench/data_bench.h"
+#include "cli/stop_signals.h"
 #include "cli/train_commands.h"
 #include "bench/env_bench.h"
 #include "bench/update_bench.h"
@@ -332,14 +333,18 @@ int run_bench_data(const edac::bench::DataBenchOptions& o, bool json) {
   return 0;
 }
 
-int run_collect_train(const edac::run::CollectTrainOptions& o, const std::string& hidden) {
-  auto options = o;
-  options.hidden = parse_int_list(hidden, "--hidden");
-  const auto r = edac::run::collect_train(options, [&](const edac::run::CheckpointRecord& c) {
-    std::printf("step %9lld  eval return %10.2f  normalised %7.2f\n", static_cast<long long>(c.step), c.eval_return,
-                c.normalized_score);
-    std::fflush(stdout);
-  });
+void print_checkpoint(const edac::run::CheckpointRecord& c) {
+  std::printf("step %9lld  eval return %10.2f  normalised %7.2f\n", static_cast<long long>(c.step), c.eval_return,
+              c.normalized_score);
+  std::fflush(stdout);
+}
+
+int report_collect_train(const edac::run::CollectTrainResult& r, const std::string& dir) {
+  if (r.interrupted) {
+    std::printf("stopped at step %lld (state saved); edac collect train --resume %s continues exactly\n",
+                static_cast<long long>(r.steps_done), dir.c_str());
+    return 128 + edac::cli::stop_signal();
+  }
   std::printf("done in %.0f s: expert (best) checkpoint at step %lld, return %.2f (normalised %.2f); ", r.seconds,
               static_cast<long long>(r.expert.step), r.expert.eval_return, r.expert.normalized_score);
   if (r.medium_step > 0)
@@ -348,8 +353,23 @@ int run_collect_train(const edac::run::CollectTrainOptions& o, const std::string
   else
     std::printf("the medium return was never reached\n");
   std::printf("run directory: %s (policies/, medium.safetensors, expert.safetensors, buffer.hdf5, training_log.jsonl)\n",
-              o.out_dir.c_str());
+              dir.c_str());
   return 0;
+}
+
+bool collect_stop_requested() { return edac::cli::stop_signal() != 0; }
+
+int run_collect_train(const edac::run::CollectTrainOptions& o, const std::string& hidden) {
+  auto options = o;
+  options.hidden = parse_int_list(hidden, "--hidden");
+  edac::cli::take_stop_signals_on_own_thread();
+  return report_collect_train(edac::run::collect_train(options, print_checkpoint, collect_stop_requested), o.out_dir);
+}
+
+int run_collect_train_resume(const std::string& dir, std::int64_t steps, int threads) {
+  edac::cli::take_stop_signals_on_own_thread();
+  return report_collect_train(
+      edac::run::resume_collect_train(dir, steps, threads, print_checkpoint, collect_stop_requested), dir);
 }
 
 // The shipped behaviour policy for env and kind: policies/<env>/<kind>.safetensors in the
@@ -455,18 +475,25 @@ int main(int argc, char** argv) {
   edac::run::CollectTrainOptions collect_train_options;
   std::string collect_hidden = "256,256";
   CLI::App* collect_train = collect_cmd->add_subcommand("train", "Online SAC (N = 2, rlkit settings), checkpointing policies");
-  collect_train->add_option("env", collect_train_options.env, "halfcheetah, hopper or walker2d")->required();
-  collect_train->add_option("--steps", collect_train_options.steps, "Env steps (one update each)")->capture_default_str()->check(CLI::PositiveNumber);
-  collect_train->add_option("--out", collect_train_options.out_dir, "Run directory (must not exist unless --overwrite)")->required();
-  collect_train->add_option("--seed", collect_train_options.seed, "Seed")->capture_default_str();
-  collect_train->add_option("--start-steps", collect_train_options.start_steps, "Uniform-random warm-up steps")->capture_default_str()->check(CLI::NonNegativeNumber);
-  collect_train->add_option("--checkpoint-every", collect_train_options.checkpoint_every, "Steps between evaluated checkpoints")->capture_default_str()->check(CLI::PositiveNumber);
-  collect_train->add_option("--eval-episodes", collect_train_options.eval_episodes, "Episodes per evaluation")->capture_default_str()->check(CLI::PositiveNumber);
-  collect_train->add_option("--hidden", collect_hidden, "Hidden sizes of actor and critics")->capture_default_str();
+  std::string collect_resume;
+  CLI::Option* collect_env_option = collect_train->add_option("env", collect_train_options.env, "halfcheetah, hopper or walker2d");
+  CLI::Option* collect_steps_option = collect_train->add_option("--steps", collect_train_options.steps, "Env steps (one update each)")->capture_default_str()->check(CLI::PositiveNumber);
+  CLI::Option* collect_out_option = collect_train->add_option("--out", collect_train_options.out_dir, "Run directory (must not exist unless --overwrite)");
+  CLI::Option* collect_threads_option = collect_train->add_option("--threads", collect_train_options.threads, "Threads (0 = all cores)")->capture_default_str();
+  std::vector<CLI::Option*> collect_run_options = {
+      collect_train->add_option("--seed", collect_train_options.seed, "Seed")->capture_default_str(),
+      collect_train->add_option("--start-steps", collect_train_options.start_steps, "Uniform-random warm-up steps")->capture_default_str()->check(CLI::NonNegativeNumber),
+      collect_train->add_option("--checkpoint-every", collect_train_options.checkpoint_every, "Steps between evaluated checkpoints")->capture_default_str()->check(CLI::PositiveNumber),
+      collect_train->add_option("--state-every", collect_train_options.state_every, "Steps between saved states for --resume (at the next episode end)")->capture_default_str()->check(CLI::PositiveNumber),
+      collect_train->add_option("--eval-episodes", collect_train_options.eval_episodes, "Episodes per evaluation")->capture_default_str()->check(CLI::PositiveNumber),
+      collect_train->add_option("--hidden", collect_hidden, "Hidden sizes of actor and critics")->capture_default_str()};
   double medium_return = 0;
   CLI::Option* medium_return_option = collect_train->add_option("--medium-return", medium_return, "Return that makes the medium policy (default: 1/3 of D4RL's expert reference)");
-  collect_train->add_option("--threads", collect_train_options.threads, "Threads (0 = all cores)")->capture_default_str();
-  collect_train->add_flag("--overwrite", collect_train_options.overwrite, "Replace an existing run directory");
+  collect_run_options.push_back(medium_return_option);
+  collect_run_options.push_back(collect_train->add_flag("--overwrite", collect_train_options.overwrite, "Replace an existing run directory"));
+  collect_train->add_option("--resume", collect_resume, "Continue the run in this directory from its last saved state, exactly (with --steps: to that many steps)");
+  collect_train->footer("SIGINT/SIGTERM save the state at the end of the current episode and stop (exit 130/143); "
+                        "edac collect train --resume DIR continues exactly.");
 
   edac::run::CollectDatasetOptions collect_dataset_options;
   CLI::App* collect_dataset = collect_cmd->add_subcommand("dataset", "Write one D4RL-style dataset");
@@ -538,6 +565,18 @@ int main(int argc, char** argv) {
     if (bench->got_subcommand("env")) return run_bench_env(env_bench_options, json);
     if (bench->got_subcommand("data")) return run_bench_data(data_bench_options, json);
     if (collect_cmd->got_subcommand(collect_train)) {
+      if (!collect_resume.empty()) {
+        for (const CLI::Option* option : collect_run_options)
+          if (option->count() > 0)
+            throw edac::Error("--resume continues a run as it was started; " + option->get_name() +
+                              " cannot be changed (only --steps and --threads can)");
+        if (collect_env_option->count() > 0 || collect_out_option->count() > 0)
+          throw edac::Error("--resume takes the run directory; do not also give an env or --out");
+        return run_collect_train_resume(collect_resume, collect_steps_option->count() > 0 ? collect_train_options.steps : 0,
+                                        collect_threads_option->count() > 0 ? collect_train_options.threads : 0);
+      }
+      if (collect_env_option->count() == 0) throw edac::Error("collect train: the env is required (or --resume DIR)");
+      if (collect_out_option->count() == 0) throw edac::Error("collect train: --out is required");
       if (medium_return_option->count() > 0) collect_train_options.medium_return = medium_return;
       return run_collect_train(collect_train_options, collect_hidden);
     }

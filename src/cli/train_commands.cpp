@@ -1,15 +1,11 @@
 #include "cli/train_commands.h"
 
-#include <pthread.h>
-
-#include <atomic>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <thread>
 
+#include "cli/stop_signals.h"
 #include "core/error.h"
 #include "nn/actor.h"
 #include "nn/gemm.h"
@@ -38,28 +34,6 @@ struct ExportArgs {
   bool best = false, overwrite = false;
 } export_args;
 
-std::atomic<int> stop_signal{0};
-
-// SIGINT and SIGTERM are blocked in every thread and taken synchronously by one thread of
-// their own, so no signal ever interrupts a compute thread. (Delivered asynchronously, they
-// corrupted oneDNN's GEMM state: heap errors inside dnnl_sgemm right after a SIGINT.) The
-// first signal asks the run to checkpoint and stop; a second one ends the process at once.
-// Must run before any other thread exists, since threads inherit the signal mask.
-void take_stop_signals_on_own_thread() {
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) throw Error("cannot block SIGINT/SIGTERM");
-  std::thread([set] {
-    for (;;) {
-      int signal = 0;
-      if (sigwait(&set, &signal) != 0) continue;
-      if (stop_signal.exchange(signal) != 0) std::_Exit(128 + signal);
-    }
-  }).detach();
-}
-
 nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 int run_train(CLI::App& cmd) {
@@ -71,7 +45,7 @@ int run_train(CLI::App& cmd) {
   const auto overrides = run::parse_override_args(cmd.remaining());
   std::vector<std::string> notes;
   run::TrainHooks hooks;
-  hooks.stop_requested = [] { return stop_signal.load() != 0; };
+  hooks.stop_requested = [] { return stop_signal() != 0; };
   hooks.message = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   take_stop_signals_on_own_thread();
 
@@ -118,7 +92,7 @@ int run_train(CLI::App& cmd) {
     std::printf("%s: %lld updates in %.0f s, not evaluated yet\nrun directory: %s\n", result.status.c_str(),
                 result.updates, result.wall_s, result.run_dir.c_str());
   }
-  if (result.status == "interrupted") return 128 + stop_signal.load();
+  if (result.status == "interrupted") return 128 + stop_signal();
   return 0;
 }
 

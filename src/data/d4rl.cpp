@@ -180,6 +180,20 @@ struct Writer {
 
   [[noreturn]] void fail(const std::string& key) const { throw Error(path + ": cannot write " + key); }
 
+  // No modification times in object headers, so the same data gives the same bytes.
+  Handle dataset_properties() const {
+    Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+    H5Pset_obj_track_times(dcpl.get(), 0);
+    return dcpl;
+  }
+
+  void group(const std::string& key) const {
+    Handle gcpl(H5Pcreate(H5P_GROUP_CREATE), H5Pclose);
+    H5Pset_obj_track_times(gcpl.get(), 0);
+    Handle g(H5Gcreate2(file, key.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT), H5Gclose);
+    if (!g.ok()) fail(key);
+  }
+
   Handle link_properties() const {
     Handle lcpl(H5Pcreate(H5P_LINK_CREATE), H5Pclose);
     H5Pset_create_intermediate_group(lcpl.get(), 1);
@@ -191,7 +205,7 @@ struct Writer {
     const int rank = width == 0 ? 1 : 2;
     const hsize_t dims[2] = {rows, width};
     Handle space(H5Screate_simple(rank, dims, nullptr), H5Sclose);
-    Handle dcpl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+    Handle dcpl = dataset_properties();
     const hsize_t chunk[2] = {std::min<hsize_t>(rows, options.chunk_rows), width == 0 ? 1 : width};
     H5Pset_chunk(dcpl.get(), rank, chunk);
     if (options.checksum) H5Pset_fletcher32(dcpl.get());
@@ -222,7 +236,8 @@ struct Writer {
     H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
     Handle space(H5Screate(H5S_SCALAR), H5Sclose);
     Handle lcpl = link_properties();
-    Handle d(H5Dcreate2(file, key.c_str(), type.get(), space.get(), lcpl.get(), H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+    Handle dcpl = dataset_properties();
+    Handle d(H5Dcreate2(file, key.c_str(), type.get(), space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT), H5Dclose);
     std::string padded = value.empty() ? std::string(1, '\0') : value;
     if (!d.ok() || H5Dwrite(d.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, padded.data()) < 0) fail(key);
   }
@@ -259,6 +274,8 @@ void write_d4rl(const std::string& path, const D4rlDataset& ds, const WriteOptio
     w.array("rewards", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, ds.rewards.data(), N, 0);
     w.bools("terminals", ds.terminals);
     if (ds.has_timeouts) w.bools("timeouts", ds.timeouts);
+    if (!ds.qpos.empty() || !ds.qvel.empty() || !ds.action_log_probs.empty()) w.group("infos");
+    if (!ds.metadata.empty()) w.group("metadata");
     w.floats("infos/qpos", ds.qpos, N, ds.nq);
     w.floats("infos/qvel", ds.qvel, N, ds.nv);
     if (!ds.action_log_probs.empty())

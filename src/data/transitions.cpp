@@ -125,12 +125,27 @@ DatasetBuilder::DatasetBuilder(int obs_dim, int act_dim, int nq, int nv, std::in
   d_.nq = nq;
   d_.nv = nv;
   d_.has_next_observations = d_.has_timeouts = true;
-  const std::size_t r = static_cast<std::size_t>(reserve_rows);
-  d_.observations.reserve(r * obs_dim);
-  d_.next_observations.reserve(r * obs_dim);
-  d_.actions.reserve(r * act_dim);
-  d_.qpos.reserve(r * nq);
-  d_.qvel.reserve(r * nv);
+  reserve(reserve_rows);
+}
+
+DatasetBuilder::DatasetBuilder(D4rlDataset rows, std::int64_t reserve_rows) : d_(std::move(rows)) {
+  const std::size_t n = static_cast<std::size_t>(d_.rows);
+  require(d_.observations.size() == n * d_.obs_dim && d_.next_observations.size() == n * d_.obs_dim &&
+              d_.actions.size() == n * d_.act_dim && d_.qpos.size() == n * d_.nq && d_.qvel.size() == n * d_.nv &&
+              d_.rewards.size() == n && d_.terminals.size() == n && d_.timeouts.size() == n &&
+              d_.action_log_probs.size() == n,
+          "DatasetBuilder: the arrays do not have the given number of rows");
+  d_.has_next_observations = d_.has_timeouts = true;
+  reserve(std::max<std::int64_t>(reserve_rows, d_.rows));
+}
+
+void DatasetBuilder::reserve(std::int64_t rows) {
+  const std::size_t r = static_cast<std::size_t>(rows);
+  d_.observations.reserve(r * d_.obs_dim);
+  d_.next_observations.reserve(r * d_.obs_dim);
+  d_.actions.reserve(r * d_.act_dim);
+  d_.qpos.reserve(r * d_.nq);
+  d_.qvel.reserve(r * d_.nv);
   d_.rewards.reserve(r);
   d_.terminals.reserve(r);
   d_.timeouts.reserve(r);

@@ -64,6 +64,8 @@ class ReplayBuffer {
 class DatasetBuilder {
  public:
   DatasetBuilder(int obs_dim, int act_dim, int nq, int nv, std::int64_t reserve_rows = 0);
+  // Continues from the rows of `rows` (all arrays present, as a builder makes them).
+  DatasetBuilder(D4rlDataset rows, std::int64_t reserve_rows);
   void append(const double* observation, const double* action, double reward, const double* next_observation,
               bool terminal, bool timeout, const double* qpos, const double* qvel, double action_log_prob);
   // Appends row i of another dataset with the same dimensions.
@@ -76,6 +78,7 @@ class DatasetBuilder {
   void truncate(std::int64_t rows);
 
  private:
+  void reserve(std::int64_t rows);
   D4rlDataset d_;
 };
 

@@ -16,6 +16,8 @@
 #include "nn/gemm.h"
 #include "run/evaluation.h"
 #include "run/policy_io.h"
+#include "run/safetensors.h"
+#include "run/state_io.h"
 
 namespace edac::run {
 namespace fs = std::filesystem;
@@ -128,18 +130,37 @@ const std::vector<std::string>& dataset_kinds() {
   return kinds;
 }
 
-CollectTrainResult collect_train(const CollectTrainOptions& o, const std::function<void(const CheckpointRecord&)>& progress) {
-  require(o.steps >= 1, "--steps must be at least 1");
-  require(o.checkpoint_every >= 1, "--checkpoint-every must be at least 1");
-  require(!o.out_dir.empty(), "--out is required");
-  const fs::path dir(o.out_dir);
-  prepare_output(dir, true, o.overwrite);
-  fs::create_directories(dir / "policies");
+namespace {
 
-  auto e = env::make_env(o.env);
-  const env::EnvSpec spec = e->spec();
-  const double medium_return = o.medium_return.value_or(spec.ref_max_score / 3.0);
+constexpr const char* kCollectStateFormat = "edac-collect-state-v1";
+constexpr const char* kStateFile = "state.safetensors";
 
+// Everything a resumed collect_train needs beyond the learner and the buffer. Saved only at
+// episode boundaries, where the next observation is the reset of episode `episode`, so no
+// simulator state has to be carried over.
+struct CollectState {
+  std::int64_t step = 0;  // env steps done
+  int episode = 0;        // the episode the next step belongs to
+  Rng sampler, random, noise;
+  CollectTrainResult result;
+  double seconds = 0;         // training time before this process
+  std::int64_t log_bytes = 0;  // training_log.jsonl up to this state
+};
+
+nlohmann::json options_json(const CollectTrainOptions& o, double medium_return) {
+  return {{"env", o.env},
+          {"steps", o.steps},
+          {"seed", o.seed},
+          {"start_steps", o.start_steps},
+          {"batch_size", o.batch_size},
+          {"checkpoint_every", o.checkpoint_every},
+          {"state_every", o.state_every},
+          {"eval_episodes", o.eval_episodes},
+          {"hidden", o.hidden},
+          {"medium_return", medium_return}};
+}
+
+algo::SacNConfig learner_config(const CollectTrainOptions& o, const env::EnvSpec& spec) {
   algo::SacNConfig config;
   config.obs_dim = spec.obs_dim;
   config.act_dim = spec.act_dim;
@@ -148,29 +169,88 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const std::functi
   config.critic_hidden = config.actor_hidden = o.hidden;
   config.batch_size = o.batch_size;
   config.seed = o.seed;
-  const int threads = o.threads > 0 ? o.threads : available_cores();
-  ThreadPool pool(threads, nn::init_kernel_thread);
-  algo::SacN<float> learner(config, pool);
+  return config;
+}
 
-  data::DatasetBuilder buffer(spec.obs_dim, spec.act_dim, spec.nq, spec.nv, o.steps);
-  Rng sampler(o.seed, "sampling"), random(o.seed, "random_actions"), noise(o.seed, "behaviour_noise");
+std::string policy_file_name(std::int64_t step) {
+  char name[64];
+  std::snprintf(name, sizeof(name), "step_%08lld.safetensors", static_cast<long long>(step));
+  return name;
+}
+
+void save_state(const fs::path& dir, const CollectTrainOptions& o, double medium_return, algo::SacNLearner& learner,
+                const data::DatasetBuilder& buffer, const CollectState& s, double seconds) {
+  TensorFile f;
+  save_learner_state(learner, f);
+  const data::D4rlDataset& d = buffer.dataset();
+  auto put = [&](const std::string& name, const std::vector<float>& v, int width) {
+    Tensor t;
+    t.shape = {d.rows, width};
+    t.values.assign(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(d.rows * width));
+    f.tensors["buffer." + name] = std::move(t);
+  };
+  auto put_flags = [&](const std::string& name, const std::vector<std::uint8_t>& v) {
+    f.tensors["buffer." + name] = {{d.rows, 1}, std::vector<float>(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(d.rows))};
+  };
+  put("observations", d.observations, d.obs_dim);
+  put("next_observations", d.next_observations, d.obs_dim);
+  put("actions", d.actions, d.act_dim);
+  put("rewards", d.rewards, 1);
+  put("qpos", d.qpos, d.nq);
+  put("qvel", d.qvel, d.nv);
+  put("action_log_probs", d.action_log_probs, 1);
+  put_flags("terminals", d.terminals);
+  put_flags("timeouts", d.timeouts);
+  nlohmann::json checkpoints = nlohmann::json::array();
+  for (const auto& c : s.result.checkpoints)
+    checkpoints.push_back({c.step, double_bits(c.eval_return), double_bits(c.normalized_score)});
+  f.metadata["format"] = kCollectStateFormat;
+  f.metadata["edac_version"] = EDAC_VERSION;
+  f.metadata["options"] = options_json(o, medium_return).dump();
+  f.metadata["step"] = std::to_string(s.step);
+  f.metadata["episode"] = std::to_string(s.episode);
+  f.metadata["rng.sampling"] = rng_text(s.sampler);
+  f.metadata["rng.random_actions"] = rng_text(s.random);
+  f.metadata["rng.behaviour_noise"] = rng_text(s.noise);
+  f.metadata["checkpoints"] = checkpoints.dump();
+  f.metadata["medium_step"] = std::to_string(s.result.medium_step);
+  f.metadata["expert_step"] = std::to_string(s.result.expert.step);
+  f.metadata["seconds"] = double_bits(seconds);
+  f.metadata["log_bytes"] = std::to_string(s.log_bytes);
+  f.metadata["checksum"] = hex64(tensor_checksum(f));
+  write_safetensors((dir / kStateFile).string(), f);
+}
+
+// The training loop from state `s` (a fresh one: step 0) to options.steps, or to the first
+// episode end after `stop_requested` says so.
+CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_return, const fs::path& dir,
+                               algo::SacNLearner& learner, data::DatasetBuilder& buffer, CollectState& s,
+                               int threads, const std::function<void(const CheckpointRecord&)>& progress,
+                               const std::function<bool()>& stop_requested) {
+  auto e = env::make_env(o.env);
+  const env::EnvSpec spec = e->spec();
   data::SampledBatch batch;
-  CollectTrainResult result;
-  std::ofstream log(dir / "training_log.jsonl");
+  CollectTrainResult& result = s.result;
+  std::ofstream log(dir / "training_log.jsonl", s.step == 0 ? std::ios::trunc : std::ios::app);
+  if (!log) throw Error((dir / "training_log.jsonl").string() + ": cannot open for writing");
   const auto start = std::chrono::steady_clock::now();
+  auto seconds_so_far = [&] {
+    return s.seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
 
-  int episode = 0, t = 0;
-  std::vector<double> obs = e->reset(env::episode_seed(o.seed, episode)), action(spec.act_dim);
+  int t = 0;
+  std::vector<double> obs = e->reset(env::episode_seed(o.seed, s.episode)), action(spec.act_dim);
   nn::ActorWorkspace<float> ws(learner.actor(), 1);
   std::vector<float> obs_f(spec.obs_dim), act_f(spec.act_dim), eps(spec.act_dim);
   const double uniform_log_prob = -spec.act_dim * std::log(2.0);
-  for (std::int64_t step = 1; step <= o.steps; ++step) {
+  std::int64_t next_state_step = (s.step / o.state_every + 1) * o.state_every;
+  for (std::int64_t step = s.step + 1; step <= o.steps; ++step) {
     double log_prob = uniform_log_prob;
     if (step <= o.start_steps) {
-      for (auto& a : action) a = random.uniform(-1.0, 1.0);
+      for (auto& a : action) a = s.random.uniform(-1.0, 1.0);
     } else {
       for (int i = 0; i < spec.obs_dim; ++i) obs_f[i] = static_cast<float>(obs[i]);
-      for (auto& x : eps) x = static_cast<float>(noise.normal());
+      for (auto& x : eps) x = static_cast<float>(s.noise.normal());
       float lp = 0;
       nn::actor_sample(learner.actor(), 1, obs_f.data(), eps.data(), ws, act_f.data(), spec.act_dim, &lp);
       for (int k = 0; k < spec.act_dim; ++k) action[k] = act_f[k];
@@ -183,15 +263,16 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const std::functi
     mark(r, t, spec.max_episode_steps, terminal, timeout);
     buffer.append(obs.data(), action.data(), r.reward, r.observation.data(), terminal, timeout, before.qpos.data(),
                   before.qvel.data(), log_prob);
-    if (r.done()) {
-      obs = e->reset(env::episode_seed(o.seed, ++episode));
+    const bool episode_ended = r.done();
+    if (episode_ended) {
+      obs = e->reset(env::episode_seed(o.seed, ++s.episode));
       t = 0;
     } else {
       obs = r.observation;
     }
 
     if (step >= o.start_steps && buffer.rows() >= 1) {
-      buffer.sample(sampler, o.batch_size, batch);
+      buffer.sample(s.sampler, o.batch_size, batch);
       learner.update({batch.observations, batch.actions, batch.rewards, batch.next_observations, batch.terminals});
     }
 
@@ -202,9 +283,7 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const std::functi
       rec.step = step;
       rec.eval_return = eval.mean_return;
       rec.normalized_score = eval.mean_normalized_score;
-      char name[64];
-      std::snprintf(name, sizeof(name), "step_%08lld.safetensors", static_cast<long long>(step));
-      rec.file = (dir / "policies" / name).string();
+      rec.file = (dir / "policies" / policy_file_name(step)).string();
       std::map<std::string, std::string> meta = base_metadata(spec.name, "checkpoint", o.seed);
       meta["steps"] = std::to_string(step);
       meta["eval_return"] = std::to_string(eval.mean_return);
@@ -221,16 +300,32 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const std::functi
         result.expert = rec;
         fs::copy_file(rec.file, dir / "expert.safetensors", fs::copy_options::overwrite_existing);
       }
-      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       log << nlohmann::json{{"step", step}, {"eval_return", eval.mean_return},
-                            {"normalized_score", eval.mean_normalized_score}, {"alpha", learner.alpha()},
-                            {"seconds", seconds}}.dump()
+                            {"normalized_score", eval.mean_normalized_score}, {"alpha", learner.sac().alpha()},
+                            {"seconds", seconds_so_far()}}.dump()
           << "\n";
       log.flush();
+      s.log_bytes = static_cast<std::int64_t>(log.tellp());
       if (progress) progress(rec);
     }
+
+    if (episode_ended) {
+      const bool stop = stop_requested && stop_requested();
+      if (step >= next_state_step || stop) {
+        s.step = step;
+        save_state(dir, o, medium_return, learner, buffer, s, seconds_so_far());
+        next_state_step = (step / o.state_every + 1) * o.state_every;
+      }
+      if (stop && step < o.steps) {
+        result.interrupted = true;
+        result.steps_done = step;
+        result.seconds = seconds_so_far();
+        return result;
+      }
+    }
   }
-  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.steps_done = o.steps;
+  result.seconds = seconds_so_far();
 
   data::D4rlDataset full = buffer.dataset();
   full.metadata = base_metadata(spec.name, "full-replay", o.seed);
@@ -248,6 +343,186 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const std::functi
                          {"seconds", result.seconds}};
   write_file_atomically((dir / "collect.json").string(), summary.dump(2) + "\n");
   return result;
+}
+
+void check_train_options(const CollectTrainOptions& o) {
+  require(o.steps >= 1, "--steps must be at least 1");
+  require(o.checkpoint_every >= 1, "--checkpoint-every must be at least 1");
+  require(o.state_every >= 1, "--state-every must be at least 1");
+  require(o.batch_size >= 1, "the batch size must be at least 1");
+  require(o.eval_episodes >= 1, "--eval-episodes must be at least 1");
+}
+
+}  // namespace
+
+CollectTrainResult collect_train(const CollectTrainOptions& o, const std::function<void(const CheckpointRecord&)>& progress,
+                                 const std::function<bool()>& stop_requested) {
+  check_train_options(o);
+  require(!o.out_dir.empty(), "--out is required");
+  auto e = env::make_env(o.env);
+  const env::EnvSpec spec = e->spec();
+  const fs::path dir(o.out_dir);
+  prepare_output(dir, true, o.overwrite);
+  if (o.overwrite) fs::remove(dir / kStateFile);
+  fs::create_directories(dir / "policies");
+  const double medium_return = o.medium_return.value_or(spec.ref_max_score / 3.0);
+
+  const int threads = o.threads > 0 ? o.threads : available_cores();
+  ThreadPool pool(threads, nn::init_kernel_thread);
+  algo::SacNLearner learner(learner_config(o, spec), pool);
+  data::DatasetBuilder buffer(spec.obs_dim, spec.act_dim, spec.nq, spec.nv, o.steps);
+  CollectState s;
+  s.sampler = Rng(o.seed, "sampling");
+  s.random = Rng(o.seed, "random_actions");
+  s.noise = Rng(o.seed, "behaviour_noise");
+  return run_collect(o, medium_return, dir, learner, buffer, s, threads, progress, stop_requested);
+}
+
+CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t steps, int threads_option,
+                                        const std::function<void(const CheckpointRecord&)>& progress,
+                                        const std::function<bool()>& stop_requested) {
+  const fs::path dir(run_dir);
+  const std::string path = (dir / kStateFile).string();
+  if (!fs::exists(path))
+    throw Error(run_dir + ": no " + kStateFile +
+                " to resume from (not an edac collect train directory, or stopped before its first state was saved)");
+  TensorFile f;
+  try {
+    f = read_safetensors(path);
+  } catch (const Error& err) {
+    throw Error(std::string("corrupt collect state: ") + err.what());
+  }
+  auto meta = [&](const std::string& key) -> const std::string& {
+    auto it = f.metadata.find(key);
+    if (it == f.metadata.end()) throw Error(path + ": not an edac collect state (metadata '" + key + "' is missing)");
+    return it->second;
+  };
+  auto integer = [&](const std::string& key) {
+    try {
+      return std::stoll(meta(key));
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception&) {
+      throw Error(path + ": metadata '" + key + "' is not an integer");
+    }
+  };
+  if (meta("format") != kCollectStateFormat)
+    throw Error(path + ": format '" + meta("format") + "', expected " + kCollectStateFormat);
+  if (parse_hex64(meta("checksum"), path) != tensor_checksum(f))
+    throw Error("corrupt collect state: " + path + ": the tensor data does not match its checksum");
+
+  CollectTrainOptions o;
+  double medium_return = 0;
+  try {
+    const auto j = nlohmann::json::parse(meta("options"));
+    o.env = j.at("env").get<std::string>();
+    o.steps = j.at("steps").get<std::int64_t>();
+    o.seed = j.at("seed").get<std::uint64_t>();
+    o.start_steps = j.at("start_steps").get<int>();
+    o.batch_size = j.at("batch_size").get<int>();
+    o.checkpoint_every = j.at("checkpoint_every").get<int>();
+    o.state_every = j.at("state_every").get<int>();
+    o.eval_episodes = j.at("eval_episodes").get<int>();
+    o.hidden = j.at("hidden").get<std::vector<int>>();
+    medium_return = j.at("medium_return").get<double>();
+  } catch (const nlohmann::json::exception&) {
+    throw Error(path + ": metadata 'options' is malformed");
+  }
+  o.out_dir = run_dir;
+  CollectState s;
+  s.step = integer("step");
+  s.episode = static_cast<int>(integer("episode"));
+  if (steps > 0) o.steps = steps;
+  if (o.steps < s.step)
+    throw Error("--steps " + std::to_string(o.steps) + " is below the " + std::to_string(s.step) +
+                " steps this run has already done");
+  check_train_options(o);
+  auto e = env::make_env(o.env);
+  const env::EnvSpec spec = e->spec();
+
+  const int threads = threads_option > 0 ? threads_option : available_cores();
+  ThreadPool pool(threads, nn::init_kernel_thread);
+  algo::SacNLearner learner(learner_config(o, spec), pool);
+  load_learner_state(learner, f, path);
+
+  data::D4rlDataset rows;
+  rows.rows = s.step;
+  rows.obs_dim = spec.obs_dim;
+  rows.act_dim = spec.act_dim;
+  rows.nq = spec.nq;
+  rows.nv = spec.nv;
+  auto take = [&](const std::string& name, std::vector<float>& to, int width) {
+    const Tensor& t = f.at("buffer." + name, path);
+    if (t.values.size() != static_cast<std::size_t>(s.step * width))
+      throw Error(path + ": tensor 'buffer." + name + "' has " + std::to_string(t.values.size()) + " values, " +
+                  std::to_string(s.step) + " steps of " + spec.name + " need " + std::to_string(s.step * width));
+    to = t.values;
+  };
+  take("observations", rows.observations, spec.obs_dim);
+  take("next_observations", rows.next_observations, spec.obs_dim);
+  take("actions", rows.actions, spec.act_dim);
+  take("rewards", rows.rewards, 1);
+  take("qpos", rows.qpos, spec.nq);
+  take("qvel", rows.qvel, spec.nv);
+  take("action_log_probs", rows.action_log_probs, 1);
+  std::vector<float> flags;
+  take("terminals", flags, 1);
+  rows.terminals.assign(flags.begin(), flags.end());
+  take("timeouts", flags, 1);
+  rows.timeouts.assign(flags.begin(), flags.end());
+  data::DatasetBuilder buffer(std::move(rows), o.steps);
+  f.tensors.clear();  // the buffer is copied; free the file's copy
+
+  s.sampler = rng_from_text(meta("rng.sampling"), path);
+  s.random = rng_from_text(meta("rng.random_actions"), path);
+  s.noise = rng_from_text(meta("rng.behaviour_noise"), path);
+  s.seconds = bits_double(meta("seconds"), path);
+  s.log_bytes = integer("log_bytes");
+  const std::int64_t medium_step = integer("medium_step"), expert_step = integer("expert_step");
+  try {
+    for (const auto& item : nlohmann::json::parse(meta("checkpoints"))) {
+      CheckpointRecord rec;
+      rec.step = item.at(0).get<std::int64_t>();
+      rec.eval_return = bits_double(item.at(1).get<std::string>(), path);
+      rec.normalized_score = bits_double(item.at(2).get<std::string>(), path);
+      rec.file = (dir / "policies" / policy_file_name(rec.step)).string();
+      if (!fs::exists(rec.file)) throw Error(path + ": the checkpoint policy " + rec.file + " it records is missing");
+      s.result.checkpoints.push_back(rec);
+      if (rec.step == medium_step) s.result.medium = rec;
+      if (rec.step == expert_step) s.result.expert = rec;
+    }
+  } catch (const nlohmann::json::exception&) {
+    throw Error(path + ": metadata 'checkpoints' is malformed");
+  }
+  s.result.medium_step = medium_step;
+
+  // Back to the files as they were at the state: later checkpoints are redone exactly.
+  std::error_code ec;
+  const auto log_size = fs::file_size(dir / "training_log.jsonl", ec);
+  if (ec || static_cast<std::int64_t>(log_size) < s.log_bytes)
+    throw Error((dir / "training_log.jsonl").string() + ": missing or shorter than the state records");
+  fs::resize_file(dir / "training_log.jsonl", static_cast<std::uintmax_t>(s.log_bytes));
+  fs::remove(dir / "collect.json");
+  fs::remove(dir / "buffer.hdf5");
+  for (const fs::path& folder : {dir, dir / "policies"}) {
+    for (const auto& entry : fs::directory_iterator(folder)) {
+      const std::string name = entry.path().filename().string();
+      long long step = 0;
+      // A process killed while writing leaves its temporary file behind; it is never read.
+      if (name.find(".tmp-") != std::string::npos ||
+          (std::sscanf(name.c_str(), "step_%lld.safetensors", &step) == 1 && step > s.step))
+        fs::remove(entry.path());
+    }
+  }
+  if (!s.result.medium.file.empty())
+    fs::copy_file(s.result.medium.file, dir / "medium.safetensors", fs::copy_options::overwrite_existing);
+  else
+    fs::remove(dir / "medium.safetensors");
+  if (!s.result.expert.file.empty())
+    fs::copy_file(s.result.expert.file, dir / "expert.safetensors", fs::copy_options::overwrite_existing);
+  else
+    fs::remove(dir / "expert.safetensors");
+  return run_collect(o, medium_return, dir, learner, buffer, s, threads, progress, stop_requested);
 }
 
 CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {

@@ -7,7 +7,8 @@
 // `medium.safetensors` (the first checkpoint whose evaluation return reaches medium_return)
 // and `expert.safetensors` (the best checkpoint), and writes the whole replay buffer in
 // insertion order as a D4RL file (`buffer.hdf5`, the full-replay data; its first
-// medium_step rows are the medium-replay data).
+// medium_step rows are the medium-replay data). Its state is saved at episode ends
+// (`state.safetensors`), so a stopped or killed run resumes exactly.
 //
 // `collect_dataset`: random (uniform actions), medium / expert (actions sampled from the
 // stochastic policy), medium-expert (medium up to its last complete episode, then expert,
@@ -32,6 +33,9 @@ struct CollectTrainOptions {
   int start_steps = 1000;
   int batch_size = 256;
   int checkpoint_every = 10000;
+  // The full state (learner, replay buffer, random streams) is saved to state.safetensors at
+  // the first episode end at or after every multiple of this, and when a stop is requested.
+  int state_every = 50000;
   int eval_episodes = 5;
   std::vector<int> hidden = {256, 256};
   int threads = 0;
@@ -49,12 +53,24 @@ struct CollectTrainResult {
   std::vector<CheckpointRecord> checkpoints;
   std::int64_t medium_step = -1;  // -1: the medium return was never reached
   CheckpointRecord medium, expert;
-  double seconds = 0;
+  double seconds = 0;            // training time, over all resumes
+  std::int64_t steps_done = 0;
+  bool interrupted = false;      // stopped on request; resume_collect_train continues it
 };
 
-// `progress` (may be empty) is called after every checkpoint.
+// `progress` (may be empty) is called after every checkpoint. When `stop_requested` returns
+// true, the run saves its state at the end of the current episode and returns (interrupted).
 CollectTrainResult collect_train(const CollectTrainOptions& options,
-                                 const std::function<void(const CheckpointRecord&)>& progress = {});
+                                 const std::function<void(const CheckpointRecord&)>& progress = {},
+                                 const std::function<bool()>& stop_requested = {});
+
+// Continues a collect_train run from its last saved state, exactly as if it had never stopped
+// (same buffer, policies and log, for the same binary). `steps` > 0 replaces the run's number
+// of steps (to extend a finished run); `threads` > 0 the thread count (results do not depend
+// on it). Later checkpoints than the state's are redone.
+CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t steps, int threads,
+                                        const std::function<void(const CheckpointRecord&)>& progress = {},
+                                        const std::function<bool()>& stop_requested = {});
 
 struct CollectDatasetOptions {
   std::string env;

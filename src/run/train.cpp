@@ -29,6 +29,7 @@
 #include "run/evaluation.h"
 #include "run/policy_io.h"
 #include "run/safetensors.h"
+#include "run/state_io.h"
 #include "run/tensorboard.h"
 
 namespace edac::run {
@@ -43,54 +44,6 @@ std::string home_dir() {
   const char* home = std::getenv("HOME");
   return home && *home ? home : ".";
 }
-
-std::string hex64(std::uint64_t v) {
-  std::ostringstream os;
-  os << std::hex << std::setw(16) << std::setfill('0') << v;
-  return os.str();
-}
-
-std::uint64_t parse_hex64(const std::string& s, const std::string& what) {
-  std::size_t used = 0;
-  std::uint64_t v = 0;
-  try {
-    v = std::stoull(s, &used, 16);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != s.size()) throw Error(what + ": not a hexadecimal value: '" + s + "'");
-  return v;
-}
-
-std::string double_bits(double v) { return hex64(std::bit_cast<std::uint64_t>(v)); }
-double bits_double(const std::string& s, const std::string& what) { return std::bit_cast<double>(parse_hex64(s, what)); }
-
-// A 64-bit hash of bytes (FNV-1a over 8-byte words, then a final mix): fingerprints and
-// checkpoint checksums, not security.
-struct Hasher {
-  std::uint64_t h = 1469598103934665603ULL;
-  void add(const void* data, std::size_t size) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    std::size_t i = 0;
-    for (; i + 8 <= size; i += 8) {
-      std::uint64_t w;
-      std::memcpy(&w, p + i, 8);
-      h = (h ^ w) * 1099511628211ULL;
-    }
-    for (; i < size; ++i) h = (h ^ p[i]) * 1099511628211ULL;
-  }
-  template <class T>
-  void add(const std::vector<T>& v) {
-    add(v.data(), v.size() * sizeof(T));
-  }
-  std::uint64_t value() const {
-    std::uint64_t x = h;
-    x ^= x >> 33;
-    x *= 0xff51afd7ed558ccdULL;
-    x ^= x >> 33;
-    return x;
-  }
-};
 
 std::string format_number(double v) { return nlohmann::json(v).dump(); }
 
@@ -275,85 +228,6 @@ struct RunState {
   double wall_s = 0;
 };
 
-std::string rng_text(const Rng& rng) {
-  const RngState& s = rng.state();
-  return hex64(s.s[0]) + ":" + hex64(s.s[1]) + ":" + hex64(s.s[2]) + ":" + hex64(s.s[3]) + ":" +
-         (s.has_spare_normal ? "1" : "0") + ":" + double_bits(s.spare_normal);
-}
-
-Rng rng_from_text(const std::string& text, const std::string& what) {
-  std::vector<std::string> parts;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ':')) parts.push_back(item);
-  if (parts.size() != 6) throw Error(what + ": malformed random-stream state");
-  RngState s;
-  for (int i = 0; i < 4; ++i) s.s[i] = parse_hex64(parts[i], what);
-  s.has_spare_normal = parts[4] == "1";
-  s.spare_normal = bits_double(parts[5], what);
-  Rng rng;
-  rng.set_state(s);
-  return rng;
-}
-
-class SaveVisitor final : public algo::StateVisitor {
- public:
-  explicit SaveVisitor(TensorFile& f) : f_(f) {}
-  void tensor(const std::string& name, std::span<float> values) override {
-    f_.tensors["learner." + name] = {{static_cast<std::int64_t>(values.size())}, {values.begin(), values.end()}};
-  }
-  void counter(const std::string& name, long long& value) override { f_.metadata["learner." + name] = std::to_string(value); }
-  void scalar(const std::string& name, float& value) override {
-    f_.metadata["learner." + name] = double_bits(static_cast<double>(value));
-  }
-  void rng(const std::string& name, Rng& rng) override { f_.metadata["learner." + name] = rng_text(rng); }
-
- private:
-  TensorFile& f_;
-};
-
-class LoadVisitor final : public algo::StateVisitor {
- public:
-  LoadVisitor(const TensorFile& f, const std::string& path) : f_(f), path_(path) {}
-  void tensor(const std::string& name, std::span<float> values) override {
-    const Tensor& t = f_.at("learner." + name, path_);
-    if (t.values.size() != values.size())
-      throw Error(path_ + ": tensor 'learner." + name + "' has " + std::to_string(t.values.size()) +
-                  " values, this config needs " + std::to_string(values.size()) + " (a checkpoint of another config?)");
-    std::copy(t.values.begin(), t.values.end(), values.begin());
-  }
-  void counter(const std::string& name, long long& value) override {
-    const std::string& text = meta("learner." + name);
-    try {
-      value = std::stoll(text);
-    } catch (const std::exception&) {
-      throw Error(path_ + ": metadata 'learner." + name + "' is not an integer");
-    }
-  }
-  void scalar(const std::string& name, float& value) override {
-    value = static_cast<float>(bits_double(meta("learner." + name), path_ + ": learner." + name));
-  }
-  void rng(const std::string& name, Rng& rng) override { rng = rng_from_text(meta("learner." + name), path_); }
-
- private:
-  const std::string& meta(const std::string& key) {
-    auto it = f_.metadata.find(key);
-    if (it == f_.metadata.end()) throw Error(path_ + ": metadata '" + key + "' is missing");
-    return it->second;
-  }
-  const TensorFile& f_;
-  std::string path_;
-};
-
-std::uint64_t tensor_checksum(const TensorFile& f) {
-  Hasher h;
-  for (const auto& [name, t] : f.tensors) {
-    h.add(name.data(), name.size());
-    h.add(t.values);
-  }
-  return h.value();
-}
-
 nn::TanhGaussianActor<float> evaluation_actor(const algo::Learner& learner, const PreparedData& data) {
   if (data.obs_mean.empty()) return learner.actor();
   return nn::fold_input_normalization(learner.actor(), data.obs_mean.data(), data.obs_std.data());
@@ -366,8 +240,7 @@ void save_checkpoint(const std::string& path, algo::Learner& learner, const RunS
   meta["task"] = c.env_name;
   meta["algorithm"] = c.algorithm;
   TensorFile f = actor_tensors(evaluation_actor(learner, data), meta);
-  SaveVisitor visitor(f);
-  learner.visit_state(visitor);
+  save_learner_state(learner, f);
   f.metadata["format"] = kCheckpointFormat;
   f.metadata["edac_version"] = EDAC_VERSION;
   f.metadata["config"] = to_yaml(c);
@@ -421,8 +294,7 @@ void load_checkpoint(const std::string& path, algo::Learner& learner, RunState& 
   if (meta("dataset_fingerprint") != data.fingerprint)
     throw Error(path + ": trained on a different dataset (fingerprint " + meta("dataset_fingerprint") + ", " +
                 data.path + " gives " + data.fingerprint + ")");
-  LoadVisitor visitor(f, path);
-  learner.visit_state(visitor);
+  load_learner_state(learner, f, path);
   auto integer = [&](const std::string& key) {
     try {
       return std::stoll(meta(key));

@@ -1,0 +1,36 @@
+#include "cli/stop_signals.h"
+
+#include <pthread.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdlib>
+#include <thread>
+
+#include "core/error.h"
+
+namespace edac::cli {
+namespace {
+std::atomic<int> first_signal{0};
+}  // namespace
+
+// (Delivered asynchronously, SIGINT corrupted oneDNN's GEMM state: heap errors inside
+// dnnl_sgemm right after the signal, at full network size. Taken synchronously, it cannot.)
+void take_stop_signals_on_own_thread() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) throw Error("cannot block SIGINT/SIGTERM");
+  std::thread([set] {
+    for (;;) {
+      int signal = 0;
+      if (sigwait(&set, &signal) != 0) continue;
+      if (first_signal.exchange(signal) != 0) std::_Exit(128 + signal);
+    }
+  }).detach();
+}
+
+int stop_signal() { return first_signal.load(); }
+
+}  // namespace edac::cli

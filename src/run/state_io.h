@@ -1,0 +1,61 @@
+// Exact, text-safe encodings of run state for checkpoint metadata, shared by `edac train` and
+// `edac collect train`: 64-bit values as hex, doubles by their bits (so a resumed run sees the
+// very same numbers), random streams, a learner's whole state, and a checksum of tensor data.
+#pragma once
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "algo/learner.h"
+#include "core/rng.h"
+#include "run/safetensors.h"
+
+namespace edac::run {
+
+std::string hex64(std::uint64_t v);
+// Throws edac::Error "<what>: not a hexadecimal value" for anything but 1–16 hex digits.
+std::uint64_t parse_hex64(const std::string& s, const std::string& what);
+std::string double_bits(double v);
+double bits_double(const std::string& s, const std::string& what);
+
+std::string rng_text(const Rng& rng);
+Rng rng_from_text(const std::string& text, const std::string& what);
+
+// A 64-bit hash of bytes (FNV-1a over 8-byte words, then a final mix): fingerprints and
+// checkpoint checksums, not security.
+struct Hasher {
+  std::uint64_t h = 1469598103934665603ULL;
+  void add(const void* data, std::size_t size) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    std::size_t i = 0;
+    for (; i + 8 <= size; i += 8) {
+      std::uint64_t w;
+      std::memcpy(&w, p + i, 8);
+      h = (h ^ w) * 1099511628211ULL;
+    }
+    for (; i < size; ++i) h = (h ^ p[i]) * 1099511628211ULL;
+  }
+  template <class T>
+  void add(const std::vector<T>& v) {
+    add(v.data(), v.size() * sizeof(T));
+  }
+  std::uint64_t value() const {
+    std::uint64_t x = h;
+    x ^= x >> 33;
+    x *= 0xff51afd7ed558ccdULL;
+    x ^= x >> 33;
+    return x;
+  }
+};
+
+// The hash of every tensor's name and values, in name order.
+std::uint64_t tensor_checksum(const TensorFile& f);
+
+// The learner's whole state (visit_state) as `learner.*` tensors and metadata of `f`.
+void save_learner_state(algo::Learner& learner, TensorFile& f);
+// Fills the learner from `f`; a missing entry or a size that does not fit is an edac::Error
+// naming `path` and the entry.
+void load_learner_state(algo::Learner& learner, const TensorFile& f, const std::string& path);
+
+}  // namespace edac::run

@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""`edac collect train` stopped at random moments (SIGKILL, SIGINT, SIGTERM) and resumed each
+time must end with the same bytes as an uninterrupted run with the same seed: every policy
+checkpoint, medium/expert, the replay buffer file and the training log (less its wall times).
+A finished run extended with --resume --steps must equal a run of that length from the start.
+Bad resumes (no state, a corrupt state, a changed option, fewer steps) must be refused with a
+clear error and leave the run untouched.
+
+Usage: collect_resume_test.py EDAC WORK
+The kill delays are random (the seed is printed so a failure can be replayed with
+EDAC_RESUME_TEST_SEED)."""
+import json
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+STEPS = 6000
+ARGS = ["hopper", "--start-steps", "500", "--checkpoint-every", "1000", "--state-every", "1200",
+        "--eval-episodes", "1", "--hidden", "32,32", "--threads", "1"]
+
+
+def fail(message):
+    print("FAIL: " + message)
+    sys.exit(1)
+
+
+def read(path):
+    with open(path, "rb") as f:
+        return f.read()
+
+
+def without_seconds(path):
+    rows = []
+    with open(path) as f:
+        for line in f:
+            row = json.loads(line)
+            row.pop("seconds", None)
+            rows.append(row)
+    return rows
+
+
+def same_run(a, b, what):
+    names_a = sorted(os.listdir(os.path.join(a, "policies")))
+    if names_a != sorted(os.listdir(os.path.join(b, "policies"))):
+        fail(what + ": the policy checkpoints differ in name")
+    for name in names_a:
+        if read(os.path.join(a, "policies", name)) != read(os.path.join(b, "policies", name)):
+            fail(what + ": policies/" + name + " differs")
+    for name in ("buffer.hdf5", "expert.safetensors"):
+        if read(os.path.join(a, name)) != read(os.path.join(b, name)):
+            fail(what + ": " + name + " differs")
+    if os.path.exists(os.path.join(a, "medium.safetensors")) != os.path.exists(os.path.join(b, "medium.safetensors")):
+        fail(what + ": medium.safetensors exists in only one run")
+    if without_seconds(os.path.join(a, "training_log.jsonl")) != without_seconds(os.path.join(b, "training_log.jsonl")):
+        fail(what + ": training_log.jsonl differs")
+    ja, jb = (json.load(open(os.path.join(d, "collect.json"))) for d in (a, b))
+    ja.pop("seconds")
+    jb.pop("seconds")
+    if ja != jb:
+        fail(what + ": collect.json differs")
+    return len(names_a)
+
+
+def refused(edac, args, expect, run_dir):
+    before = {n: read(os.path.join(run_dir, n)) for n in ("state.safetensors", "training_log.jsonl")}
+    proc = subprocess.run([edac, "collect", "train", *args], capture_output=True, text=True)
+    if proc.returncode == 0 or expect not in proc.stderr:
+        fail(f"{' '.join(args)}: expected an error containing {expect!r}, got exit {proc.returncode}: {proc.stderr}")
+    for n, data in before.items():
+        if read(os.path.join(run_dir, n)) != data:
+            fail(f"{' '.join(args)}: the refused resume changed {n}")
+    print(f"  refused: {proc.stderr.strip()}")
+
+
+def main():
+    edac, work = sys.argv[1], sys.argv[2]
+    seed = int(os.environ.get("EDAC_RESUME_TEST_SEED", str(int(time.time() * 1000) % 100000)))
+    print(f"kill-delay seed {seed}")
+    rng = random.Random(seed)
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+
+    reference = os.path.join(work, "reference")
+    start = time.monotonic()
+    subprocess.run([edac, "collect", "train", *ARGS, "--steps", str(STEPS), "--out", reference], check=True,
+                   stdout=subprocess.DEVNULL)
+    duration = time.monotonic() - start
+    print(f"uninterrupted run: {duration:.2f} s")
+
+    stopped = os.path.join(work, "stopped")
+    signals = [signal.SIGKILL, signal.SIGINT, signal.SIGTERM]
+    kills = 0
+    first = True
+    while True:
+        if first or not os.path.exists(os.path.join(stopped, "state.safetensors")):
+            command = [edac, "collect", "train", *ARGS, "--steps", str(STEPS), "--out", stopped, "--overwrite"]
+        else:
+            command = [edac, "collect", "train", "--resume", stopped]
+        first = False
+        proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        if kills < 8:
+            delay = rng.uniform(0.05, duration * 0.6)
+            try:
+                proc.wait(timeout=delay)
+            except subprocess.TimeoutExpired:
+                sig = signals[kills % len(signals)]
+                proc.send_signal(sig)
+                kills += 1
+                out, err = proc.communicate(timeout=120)
+                print(f"  sent {sig.name} after {delay:.2f} s: exit {proc.returncode}")
+                if proc.returncode == 0:
+                    break  # the signal came during the last episode: the run finished normally
+                if sig != signal.SIGKILL:
+                    if proc.returncode != 128 + sig:
+                        fail(f"{sig.name} gave exit code {proc.returncode}: {err}")
+                    if "--resume" not in out:
+                        fail(f"after {sig.name} the output does not say how to resume: {out}")
+                continue
+        _, err = proc.communicate(timeout=600)
+        if proc.returncode != 0:
+            fail(f"{' '.join(command)} exited {proc.returncode}: {err}")
+        break
+    print(f"finished after {kills} stops")
+    n = same_run(reference, stopped, "stopped and resumed")
+    print(f"OK: {n} policies, the buffer and the log identical to the uninterrupted run")
+
+    # A finished shorter run, extended.
+    extended = os.path.join(work, "extended")
+    subprocess.run([edac, "collect", "train", *ARGS, "--steps", "3500", "--out", extended], check=True,
+                   stdout=subprocess.DEVNULL)
+    refused(edac, ["--resume", extended, "--seed", "3"], "--seed cannot be changed", extended)
+    refused(edac, ["--resume", extended, "--steps", "100"], "below the", extended)
+    refused(edac, ["--resume", os.path.join(work, "nowhere")], "no state.safetensors", extended)
+    corrupt = os.path.join(work, "corrupt")
+    shutil.copytree(extended, corrupt)
+    state = bytearray(read(os.path.join(corrupt, "state.safetensors")))
+    state[len(state) // 2] ^= 0x40
+    with open(os.path.join(corrupt, "state.safetensors"), "wb") as f:
+        f.write(state)
+    refused(edac, ["--resume", corrupt], "corrupt collect state", corrupt)
+    subprocess.run([edac, "collect", "train", "--resume", extended, "--steps", str(STEPS)], check=True,
+                   stdout=subprocess.DEVNULL)
+    same_run(reference, extended, "extended from 3500 steps")
+    print("OK: a finished run extended with --resume --steps equals the longer run")
+
+
+if __name__ == "__main__":
+    main()
