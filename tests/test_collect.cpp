@@ -226,6 +226,38 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   o.out = (dir / "mr.hdf5").string();
   EXPECT_EQ(run::collect_dataset(o).rows, 1000);  // the buffer until the medium checkpoint
 
+  // A replay capacity below the steps: full-replay is the buffer at the end (its newest rows),
+  // medium-replay the buffer at the medium checkpoint, and updates only saw the newest rows
+  // (so the policies differ once the buffer is full).
+  const auto capped_dir = fresh_dir("kinds_capped");
+  auto capped_options = tiny_train(capped_dir, 2);
+  capped_options.buffer_size = 800;
+  run::collect_train(capped_options);
+  EXPECT_NE(run::load_actor((capped_dir / "policies/step_00002500.safetensors").string()).params,
+            run::load_actor((run_dir / "policies/step_00002500.safetensors").string()).params);
+  const auto capped_buffer = data::read_d4rl((capped_dir / "buffer.hdf5").string());
+  const auto uncapped_buffer = data::read_d4rl((run_dir / "buffer.hdf5").string());
+  ASSERT_EQ(capped_buffer.rows, 2500);
+  // Until the buffer is full the capped run trains exactly as the uncapped one: the same
+  // actions up to step 801 (row 800, chosen after the update at step 800).
+  const std::size_t full_rows = 801 * 3;
+  EXPECT_TRUE(std::equal(capped_buffer.actions.begin(), capped_buffer.actions.begin() + full_rows,
+                         uncapped_buffer.actions.begin()));
+  EXPECT_FALSE(std::equal(capped_buffer.actions.begin() + full_rows, capped_buffer.actions.end(),
+                          uncapped_buffer.actions.begin() + full_rows));
+  o.run_dir = capped_dir.string();
+  o.kind = "full-replay";
+  o.out = (dir / "full_capped.hdf5").string();
+  EXPECT_EQ(run::collect_dataset(o).rows, 800);
+  const auto full_capped = data::read_d4rl(o.out);
+  EXPECT_EQ(full_capped.rewards.front(), capped_buffer.rewards[1700]);
+  EXPECT_EQ(full_capped.rewards.back(), capped_buffer.rewards[2499]);
+  o.kind = "medium-replay";
+  o.out = (dir / "mr_capped.hdf5").string();
+  EXPECT_EQ(run::collect_dataset(o).rows, 800);
+  EXPECT_EQ(data::read_d4rl(o.out).rewards.back(), capped_buffer.rewards[999]);
+  o.run_dir = run_dir.string();
+
   o.kind = "expert";
   o.expert_policy.clear();
   o.out = (dir / "x.hdf5").string();

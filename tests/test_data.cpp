@@ -413,5 +413,37 @@ TEST(ReplayBuffer, SamplesRowsUniformlyAndDeterministically) {
   for (int n : counts) EXPECT_NEAR(n, 2000, 250);
 }
 
+TEST(DatasetBuilder, SamplesOnlyTheNewestRowsOfAFifoCapacityAndContinuesFromRows) {
+  // Row i holds reward i, so a sample says which rows it came from.
+  data::DatasetBuilder builder(2, 1, 1, 1);
+  const double obs[2] = {0, 0}, act[1] = {0}, q[1] = {0};
+  for (int i = 0; i < 1000; ++i) builder.append(obs, act, i, obs, false, false, q, q, 0);
+  Rng rng(3, "sampling");
+  data::SampledBatch batch;
+  float low = 1e9f, high = -1e9f;
+  for (int k = 0; k < 50; ++k) {
+    builder.sample(rng, 64, batch, 300);
+    for (float r : batch.rewards) low = std::min(low, r), high = std::max(high, r);
+  }
+  EXPECT_GE(low, 700.0f);  // only the newest 300 rows
+  EXPECT_LE(low, 705.0f);  // and all of them
+  EXPECT_EQ(high, 999.0f);
+  // A capacity above the rows, or none, samples every row, with the same draws.
+  Rng r1(4, "sampling"), r2(4, "sampling");
+  data::SampledBatch all, capped;
+  builder.sample(r1, 64, all);
+  builder.sample(r2, 64, capped, 5000);
+  EXPECT_EQ(all.rewards, capped.rewards);
+  // A builder continued from a dataset holds its rows and appends after them.
+  data::DatasetBuilder continued(builder.dataset(), 2000);
+  continued.append(obs, act, 1000, obs, true, false, q, q, 0);
+  EXPECT_EQ(continued.rows(), 1001);
+  EXPECT_EQ(continued.dataset().rewards[999], 999.0f);
+  EXPECT_EQ(continued.dataset().terminals[1000], 1);
+  data::D4rlDataset broken = builder.dataset();
+  broken.rewards.pop_back();
+  EXPECT_THROW(data::DatasetBuilder(broken, 0), Error);
+}
+
 }  // namespace
 }  // namespace edac

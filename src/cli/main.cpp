@@ -483,6 +483,7 @@ int main(int argc, char** argv) {
   std::vector<CLI::Option*> collect_run_options = {
       collect_train->add_option("--seed", collect_train_options.seed, "Seed")->capture_default_str(),
       collect_train->add_option("--start-steps", collect_train_options.start_steps, "Uniform-random warm-up steps")->capture_default_str()->check(CLI::NonNegativeNumber),
+      collect_train->add_option("--buffer-size", collect_train_options.buffer_size, "Replay capacity: updates sample from the newest this many transitions (rlkit's 1e6)")->capture_default_str()->check(CLI::PositiveNumber),
       collect_train->add_option("--checkpoint-every", collect_train_options.checkpoint_every, "Steps between evaluated checkpoints")->capture_default_str()->check(CLI::PositiveNumber),
       collect_train->add_option("--state-every", collect_train_options.state_every, "Steps between saved states for --resume (at the next episode end)")->capture_default_str()->check(CLI::PositiveNumber),
       collect_train->add_option("--eval-episodes", collect_train_options.eval_episodes, "Episodes per evaluation")->capture_default_str()->check(CLI::PositiveNumber),

@@ -186,10 +186,13 @@ void DatasetBuilder::append_row(const D4rlDataset& f, std::int64_t i) {
   ++d_.rows;
 }
 
-void DatasetBuilder::sample(Rng& rng, int B, SampledBatch& batch) const {
+void DatasetBuilder::sample(Rng& rng, int B, SampledBatch& batch, std::int64_t newest) const {
   require(d_.rows >= 1, "cannot sample from an empty buffer");
-  sample_rows(rng, B, d_.rows, d_.obs_dim, d_.act_dim, d_.observations.data(), d_.next_observations.data(),
-              d_.actions.data(), d_.rewards.data(), d_.terminals.data(), batch);
+  const std::int64_t window = newest > 0 ? std::min(newest, d_.rows) : d_.rows;
+  const std::size_t first = static_cast<std::size_t>(d_.rows - window);
+  sample_rows(rng, B, window, d_.obs_dim, d_.act_dim, d_.observations.data() + first * d_.obs_dim,
+              d_.next_observations.data() + first * d_.obs_dim, d_.actions.data() + first * d_.act_dim,
+              d_.rewards.data() + first, d_.terminals.data() + first, batch);
 }
 
 void DatasetBuilder::truncate(std::int64_t rows) {

@@ -71,8 +71,10 @@ class DatasetBuilder {
   // Appends row i of another dataset with the same dimensions.
   void append_row(const D4rlDataset& from, std::int64_t i);
   std::int64_t rows() const { return d_.rows; }
-  // Uniform over the rows appended so far; next observation = the stored next_observations.
-  void sample(Rng& rng, int batch_size, SampledBatch& batch) const;
+  // Uniform over the rows appended so far, or over the newest `newest` of them when > 0 (a
+  // first-in-first-out replay buffer of that capacity); next observation = the stored
+  // next_observations.
+  void sample(Rng& rng, int batch_size, SampledBatch& batch, std::int64_t newest = 0) const;
   const D4rlDataset& dataset() const { return d_; }
   // Keeps the first `rows` rows.
   void truncate(std::int64_t rows);

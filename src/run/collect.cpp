@@ -153,6 +153,7 @@ nlohmann::json options_json(const CollectTrainOptions& o, double medium_return) 
           {"seed", o.seed},
           {"start_steps", o.start_steps},
           {"batch_size", o.batch_size},
+          {"buffer_size", o.buffer_size},
           {"checkpoint_every", o.checkpoint_every},
           {"state_every", o.state_every},
           {"eval_episodes", o.eval_episodes},
@@ -272,7 +273,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
     }
 
     if (step >= o.start_steps && buffer.rows() >= 1) {
-      buffer.sample(s.sampler, o.batch_size, batch);
+      buffer.sample(s.sampler, o.batch_size, batch, o.buffer_size);
       learner.update({batch.observations, batch.actions, batch.rewards, batch.next_observations, batch.terminals});
     }
 
@@ -335,6 +336,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
                          {"steps", o.steps},
                          {"seed", o.seed},
                          {"hidden", o.hidden},
+                         {"buffer_size", o.buffer_size},
                          {"medium_return_threshold", medium_return},
                          {"medium_step", result.medium_step},
                          {"medium_eval_return", result.medium.eval_return},
@@ -350,6 +352,7 @@ void check_train_options(const CollectTrainOptions& o) {
   require(o.checkpoint_every >= 1, "--checkpoint-every must be at least 1");
   require(o.state_every >= 1, "--state-every must be at least 1");
   require(o.batch_size >= 1, "the batch size must be at least 1");
+  require(o.buffer_size >= 1, "--buffer-size must be at least 1");
   require(o.eval_episodes >= 1, "--eval-episodes must be at least 1");
 }
 
@@ -420,6 +423,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
     o.seed = j.at("seed").get<std::uint64_t>();
     o.start_steps = j.at("start_steps").get<int>();
     o.batch_size = j.at("batch_size").get<int>();
+    o.buffer_size = j.value("buffer_size", std::int64_t{1000000});  // states written before it was an option
     o.checkpoint_every = j.at("checkpoint_every").get<int>();
     o.state_every = j.at("state_every").get<int>();
     o.eval_episodes = j.at("eval_episodes").get<int>();
@@ -580,16 +584,28 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
     require(!o.run_dir.empty(), "the " + o.kind + " dataset comes from a `edac collect train` run: pass --run DIR");
     const fs::path run(o.run_dir);
     out = data::read_d4rl((run / "buffer.hdf5").string());
-    std::int64_t rows = out.rows;
+    std::ifstream in(run / "collect.json");
+    if (!in) throw Error((run / "collect.json").string() + ": missing (not a finished collect train directory?)");
+    nlohmann::json summary;
+    try {
+      summary = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& e) {
+      throw Error((run / "collect.json").string() + ": malformed: " + e.what());
+    }
+    // medium-replay: the buffer until the medium checkpoint; full-replay: the replay buffer at
+    // the end of training, i.e. its newest buffer_size rows.
+    std::int64_t first = 0, rows = out.rows;
     if (o.kind == "medium-replay") {
-      std::ifstream in(run / "collect.json");
-      if (!in) throw Error((run / "collect.json").string() + ": missing (not a collect train directory?)");
-      const auto summary = nlohmann::json::parse(in);
-      rows = summary.at("medium_step").get<std::int64_t>();
+      rows = summary.value("medium_step", std::int64_t{-1});
       if (rows <= 0) throw Error(o.run_dir + ": that run never reached the medium return; no medium-replay data");
+      rows = std::min(rows, summary.value("buffer_size", rows));
+      first = summary.value("medium_step", rows) - rows;
+    } else {
+      rows = std::min(rows, summary.value("buffer_size", rows));
+      first = out.rows - rows;
     }
     data::DatasetBuilder b(out.obs_dim, out.act_dim, out.nq, out.nv, rows);
-    for (std::int64_t i = 0; i < rows; ++i) b.append_row(out, i);
+    for (std::int64_t i = first; i < first + rows; ++i) b.append_row(out, i);
     out = b.dataset();
     out.metadata = base_metadata(env_name, o.kind, o.seed);
     out.metadata["algorithm"] = "SAC";

@@ -5,14 +5,15 @@
 // temperature, 1000 uniform-random warm-up steps, one gradient step per env step. Every
 // `checkpoint_every` steps it evaluates the deterministic policy and saves the actor; it keeps
 // `medium.safetensors` (the first checkpoint whose evaluation return reaches medium_return)
-// and `expert.safetensors` (the best checkpoint), and writes the whole replay buffer in
-// insertion order as a D4RL file (`buffer.hdf5`, the full-replay data; its first
-// medium_step rows are the medium-replay data). Its state is saved at episode ends
+// and `expert.safetensors` (the best checkpoint), and writes every transition in insertion
+// order as a D4RL file (`buffer.hdf5`; the full-replay data are its newest buffer_size rows,
+// the medium-replay data the buffer_size rows up to medium_step). Its state is saved at episode ends
 // (`state.safetensors`), so a stopped or killed run resumes exactly.
 //
 // `collect_dataset`: random (uniform actions), medium / expert (actions sampled from the
 // stochastic policy), medium-expert (medium up to its last complete episode, then expert,
-// cut to 2 × size), medium-replay / full-replay (from a collect_train run directory).
+// cut to 2 × size), medium-replay / full-replay (the replay buffer of a collect_train run
+// when its medium checkpoint was taken / when it ended).
 // Episodes as D4RL's collect_data.py: timeouts at step 1000 (even if the robot also fell),
 // terminals otherwise; whole episodes appended, then the rows cut to `size`, so the last
 // episode is usually partial. Results depend only on the seed, not on the number of envs.
@@ -32,6 +33,9 @@ struct CollectTrainOptions {
   std::uint64_t seed = 0;
   int start_steps = 1000;
   int batch_size = 256;
+  // rlkit's replay capacity: updates sample from the newest buffer_size transitions (all rows
+  // are still kept for buffer.hdf5), and full-replay is those newest rows.
+  std::int64_t buffer_size = 1000000;
   int checkpoint_every = 10000;
   // The full state (learner, replay buffer, random streams) is saved to state.safetensors at
   // the first episode end at or after every multiple of this, and when a stop is requested.
