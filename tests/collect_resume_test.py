@@ -134,6 +134,7 @@ def main():
                    stdout=subprocess.DEVNULL)
     refused(edac, ["--resume", extended, "--seed", "3"], "--seed cannot be changed", extended)
     refused(edac, ["--resume", extended, "--steps", "100"], "below the", extended)
+    refused(edac, ["--resume", extended], "pass --steps with a larger number", extended)
     refused(edac, ["--resume", os.path.join(work, "nowhere")], "no state.safetensors", extended)
     corrupt = os.path.join(work, "corrupt")
     shutil.copytree(extended, corrupt)

@@ -436,6 +436,9 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   CollectState s;
   s.step = integer("step");
   s.episode = static_cast<int>(integer("episode"));
+  if (steps <= 0 && fs::exists(dir / "collect.json"))
+    throw Error(run_dir + ": this run finished its " + std::to_string(o.steps) +
+                " steps; pass --steps with a larger number to extend it");
   if (steps > 0) o.steps = steps;
   if (o.steps < s.step)
     throw Error("--steps " + std::to_string(o.steps) + " is below the " + std::to_string(s.step) +
@@ -460,7 +463,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
     if (t.values.size() != static_cast<std::size_t>(s.step * width))
       throw Error(path + ": tensor 'buffer." + name + "' has " + std::to_string(t.values.size()) + " values, " +
                   std::to_string(s.step) + " steps of " + spec.name + " need " + std::to_string(s.step * width));
-    to = t.values;
+    to = std::move(f.tensors.find("buffer." + name)->second.values);  // checksummed already; hundreds of MB
   };
   take("observations", rows.observations, spec.obs_dim);
   take("next_observations", rows.next_observations, spec.obs_dim);
@@ -475,7 +478,6 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   take("timeouts", flags, 1);
   rows.timeouts.assign(flags.begin(), flags.end());
   data::DatasetBuilder buffer(std::move(rows), o.steps);
-  f.tensors.clear();  // the buffer is copied; free the file's copy
 
   s.sampler = rng_from_text(meta("rng.sampling"), path);
   s.random = rng_from_text(meta("rng.random_actions"), path);
