@@ -389,35 +389,12 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   if (!fs::exists(path))
     throw Error(run_dir + ": no " + kStateFile +
                 " to resume from (not an edac collect train directory, or stopped before its first state was saved)");
-  TensorFile f;
-  try {
-    f = read_safetensors(path);
-  } catch (const Error& err) {
-    throw Error(std::string("corrupt collect state: ") + err.what());
-  }
-  auto meta = [&](const std::string& key) -> const std::string& {
-    auto it = f.metadata.find(key);
-    if (it == f.metadata.end()) throw Error(path + ": not an edac collect state (metadata '" + key + "' is missing)");
-    return it->second;
-  };
-  auto integer = [&](const std::string& key) {
-    try {
-      return std::stoll(meta(key));
-    } catch (const Error&) {
-      throw;
-    } catch (const std::exception&) {
-      throw Error(path + ": metadata '" + key + "' is not an integer");
-    }
-  };
-  if (meta("format") != kCollectStateFormat)
-    throw Error(path + ": format '" + meta("format") + "', expected " + kCollectStateFormat);
-  if (parse_hex64(meta("checksum"), path) != tensor_checksum(f))
-    throw Error("corrupt collect state: " + path + ": the tensor data does not match its checksum");
+  CheckedStateFile f(path, kCollectStateFormat, "collect state");
 
   CollectTrainOptions o;
   double medium_return = 0;
   try {
-    const auto j = nlohmann::json::parse(meta("options"));
+    const auto j = nlohmann::json::parse(f.meta("options"));
     o.env = j.at("env").get<std::string>();
     o.steps = j.at("steps").get<std::int64_t>();
     o.seed = j.at("seed").get<std::uint64_t>();
@@ -434,8 +411,8 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   }
   o.out_dir = run_dir;
   CollectState s;
-  s.step = integer("step");
-  s.episode = static_cast<int>(integer("episode"));
+  s.step = f.integer("step");
+  s.episode = static_cast<int>(f.integer("episode"));
   if (steps <= 0 && fs::exists(dir / "collect.json"))
     throw Error(run_dir + ": this run finished its " + std::to_string(o.steps) +
                 " steps; pass --steps with a larger number to extend it");
@@ -450,7 +427,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   const int threads = threads_option > 0 ? threads_option : available_cores();
   ThreadPool pool(threads, nn::init_kernel_thread);
   algo::SacNLearner learner(learner_config(o, spec), pool);
-  load_learner_state(learner, f, path);
+  load_learner_state(learner, f.file(), path);
 
   data::D4rlDataset rows;
   rows.rows = s.step;
@@ -459,11 +436,11 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   rows.nq = spec.nq;
   rows.nv = spec.nv;
   auto take = [&](const std::string& name, std::vector<float>& to, int width) {
-    const Tensor& t = f.at("buffer." + name, path);
+    const Tensor& t = f.file().at("buffer." + name, path);
     if (t.values.size() != static_cast<std::size_t>(s.step * width))
       throw Error(path + ": tensor 'buffer." + name + "' has " + std::to_string(t.values.size()) + " values, " +
                   std::to_string(s.step) + " steps of " + spec.name + " need " + std::to_string(s.step * width));
-    to = std::move(f.tensors.find("buffer." + name)->second.values);  // checksummed already; hundreds of MB
+    to = std::move(f.file().tensors.find("buffer." + name)->second.values);  // checksummed already; hundreds of MB
   };
   take("observations", rows.observations, spec.obs_dim);
   take("next_observations", rows.next_observations, spec.obs_dim);
@@ -479,14 +456,14 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   rows.timeouts.assign(flags.begin(), flags.end());
   data::DatasetBuilder buffer(std::move(rows), o.steps);
 
-  s.sampler = rng_from_text(meta("rng.sampling"), path);
-  s.random = rng_from_text(meta("rng.random_actions"), path);
-  s.noise = rng_from_text(meta("rng.behaviour_noise"), path);
-  s.seconds = bits_double(meta("seconds"), path);
-  s.log_bytes = integer("log_bytes");
-  const std::int64_t medium_step = integer("medium_step"), expert_step = integer("expert_step");
+  s.sampler = f.rng("rng.sampling");
+  s.random = f.rng("rng.random_actions");
+  s.noise = f.rng("rng.behaviour_noise");
+  s.seconds = f.bits("seconds");
+  s.log_bytes = f.integer("log_bytes");
+  const std::int64_t medium_step = f.integer("medium_step"), expert_step = f.integer("expert_step");
   try {
-    for (const auto& item : nlohmann::json::parse(meta("checkpoints"))) {
+    for (const auto& item : nlohmann::json::parse(f.meta("checkpoints"))) {
       CheckpointRecord rec;
       rec.step = item.at(0).get<std::int64_t>();
       rec.eval_return = bits_double(item.at(1).get<std::string>(), path);

@@ -59,6 +59,41 @@ std::uint64_t tensor_checksum(const TensorFile& f) {
   return h.value();
 }
 
+CheckedStateFile::CheckedStateFile(const std::string& path, const std::string& format, const std::string& what)
+    : path_(path), what_(what) {
+  try {
+    file_ = read_safetensors(path);
+  } catch (const Error& e) {
+    throw Error("corrupt " + what + ": " + e.what());
+  }
+  if (meta("format") != format) throw Error(path + ": format '" + meta("format") + "', expected " + format);
+  if (parse_hex64(meta("checksum"), path) != tensor_checksum(file_))
+    throw Error("corrupt " + what + ": " + path + ": the tensor data does not match its checksum");
+}
+
+const std::string& CheckedStateFile::meta(const std::string& key) const {
+  auto it = file_.metadata.find(key);
+  if (it == file_.metadata.end()) throw Error(path_ + ": not an edac " + what_ + " (metadata '" + key + "' is missing)");
+  return it->second;
+}
+
+long long CheckedStateFile::integer(const std::string& key) const {
+  const std::string& text = meta(key);
+  std::size_t used = 0;
+  long long v = 0;
+  try {
+    v = std::stoll(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size()) throw Error(path_ + ": metadata '" + key + "' is not an integer");
+  return v;
+}
+
+double CheckedStateFile::bits(const std::string& key) const { return bits_double(meta(key), path_ + ": " + key); }
+
+Rng CheckedStateFile::rng(const std::string& key) const { return rng_from_text(meta(key), path_ + ": " + key); }
+
 namespace {
 
 class SaveVisitor final : public algo::StateVisitor {

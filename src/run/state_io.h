@@ -52,6 +52,24 @@ struct Hasher {
 // The hash of every tensor's name and values, in name order.
 std::uint64_t tensor_checksum(const TensorFile& f);
 
+// A state file (checkpoint) read and checked: its "format" entry must be `format` and its
+// "checksum" entry the checksum of its tensors. A truncated or altered file is an edac::Error
+// "corrupt <what>: ...". Metadata lookups name the file and the key when they fail.
+class CheckedStateFile {
+ public:
+  CheckedStateFile(const std::string& path, const std::string& format, const std::string& what);
+  const std::string& meta(const std::string& key) const;
+  long long integer(const std::string& key) const;
+  double bits(const std::string& key) const;  // a double_bits entry
+  Rng rng(const std::string& key) const;      // an rng_text entry
+  TensorFile& file() { return file_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  TensorFile file_;
+  std::string path_, what_;
+};
+
 // The learner's whole state (visit_state) as `learner.*` tensors and metadata of `f`.
 void save_learner_state(algo::Learner& learner, TensorFile& f);
 // Fills the learner from `f`; a missing entry or a size that does not fit is an edac::Error

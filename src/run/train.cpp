@@ -273,62 +273,39 @@ void save_checkpoint(const std::string& path, algo::Learner& learner, const RunS
 // Reads and checks a checkpoint: format, checksum, fingerprints. Fills the learner and state.
 void load_checkpoint(const std::string& path, algo::Learner& learner, RunState& s, const TrainConfig& c,
                      const PreparedData& data) {
-  TensorFile f;
-  try {
-    f = read_safetensors(path);
-  } catch (const Error& e) {
-    throw Error(std::string("corrupt checkpoint: ") + e.what());
-  }
-  auto meta = [&](const std::string& key) -> const std::string& {
-    auto it = f.metadata.find(key);
-    if (it == f.metadata.end()) throw Error(path + ": not an edac checkpoint (metadata '" + key + "' is missing)");
-    return it->second;
-  };
-  if (meta("format") != kCheckpointFormat)
-    throw Error(path + ": format '" + meta("format") + "', expected " + kCheckpointFormat);
-  if (parse_hex64(meta("checksum"), path) != tensor_checksum(f))
-    throw Error("corrupt checkpoint: " + path + ": the tensor data does not match its checksum");
-  if (meta("config_fingerprint") != config_fingerprint(c))
+  CheckedStateFile f(path, kCheckpointFormat, "checkpoint");
+  if (f.meta("config_fingerprint") != config_fingerprint(c))
     throw Error(path + ": written by a different config than the run's config.yaml (fingerprint " +
-                meta("config_fingerprint") + " vs " + config_fingerprint(c) + "); was config.yaml edited?");
-  if (meta("dataset_fingerprint") != data.fingerprint)
-    throw Error(path + ": trained on a different dataset (fingerprint " + meta("dataset_fingerprint") + ", " +
+                f.meta("config_fingerprint") + " vs " + config_fingerprint(c) + "); was config.yaml edited?");
+  if (f.meta("dataset_fingerprint") != data.fingerprint)
+    throw Error(path + ": trained on a different dataset (fingerprint " + f.meta("dataset_fingerprint") + ", " +
                 data.path + " gives " + data.fingerprint + ")");
-  load_learner_state(learner, f, path);
-  auto integer = [&](const std::string& key) {
-    try {
-      return std::stoll(meta(key));
-    } catch (const Error&) {
-      throw;
-    } catch (const std::exception&) {
-      throw Error(path + ": metadata '" + key + "' is not an integer");
-    }
-  };
-  s.epoch = static_cast<int>(integer("run.epoch"));
-  s.update_in_epoch = static_cast<int>(integer("run.update_in_epoch"));
+  load_learner_state(learner, f.file(), path);
+  s.epoch = static_cast<int>(f.integer("run.epoch"));
+  s.update_in_epoch = static_cast<int>(f.integer("run.update_in_epoch"));
   s.metric_names.clear();
   s.metric_sums.clear();
   try {
-    for (const auto& item : nlohmann::json::parse(meta("run.metric_sums"))) {
+    for (const auto& item : nlohmann::json::parse(f.meta("run.metric_sums"))) {
       s.metric_names.push_back(item.at(0).get<std::string>());
       s.metric_sums.push_back(bits_double(item.at(1).get<std::string>(), path));
     }
   } catch (const nlohmann::json::exception&) {
     throw Error(path + ": metadata 'run.metric_sums' is malformed");
   }
-  s.sampling_rng = rng_from_text(meta("run.sampling_rng"), path);
-  s.has_eval = meta("run.has_eval") == "1";
-  s.last_score = bits_double(meta("run.last_score"), path);
-  s.last_return = bits_double(meta("run.last_return"), path);
-  s.best_score = bits_double(meta("run.best_score"), path);
-  s.best_return = bits_double(meta("run.best_return"), path);
-  s.best_epoch = static_cast<int>(integer("run.best_epoch"));
-  s.metrics_jsonl_bytes = integer("run.metrics_jsonl_bytes");
-  s.metrics_csv_bytes = integer("run.metrics_csv_bytes");
-  s.timing_bytes = integer("run.timing_bytes");
-  s.events_bytes = integer("run.events_bytes");
-  s.wall_s = bits_double(meta("run.wall_s"), path);
-  if (learner.step() != integer("run.updates")) throw Error(path + ": update counters disagree");
+  s.sampling_rng = f.rng("run.sampling_rng");
+  s.has_eval = f.meta("run.has_eval") == "1";
+  s.last_score = f.bits("run.last_score");
+  s.last_return = f.bits("run.last_return");
+  s.best_score = f.bits("run.best_score");
+  s.best_return = f.bits("run.best_return");
+  s.best_epoch = static_cast<int>(f.integer("run.best_epoch"));
+  s.metrics_jsonl_bytes = f.integer("run.metrics_jsonl_bytes");
+  s.metrics_csv_bytes = f.integer("run.metrics_csv_bytes");
+  s.timing_bytes = f.integer("run.timing_bytes");
+  s.events_bytes = f.integer("run.events_bytes");
+  s.wall_s = f.bits("run.wall_s");
+  if (learner.step() != f.integer("run.updates")) throw Error(path + ": update counters disagree");
 }
 
 std::vector<std::pair<long long, std::string>> step_checkpoints(const std::string& run_dir) {
