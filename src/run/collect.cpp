@@ -173,6 +173,29 @@ algo::SacNConfig learner_config(const CollectTrainOptions& o, const env::EnvSpec
   return config;
 }
 
+// The replay buffer's arrays as the state file stores them (`buffer.<name>`): float values or
+// 0/1 flags, `width` per row (a dimension of the dataset, or 1).
+struct BufferArray {
+  const char* name;
+  std::vector<float> data::D4rlDataset::*values;
+  std::vector<std::uint8_t> data::D4rlDataset::*flags;
+  int data::D4rlDataset::*width;
+  std::int64_t row_width(const data::D4rlDataset& d) const { return width ? d.*width : 1; }
+};
+
+using D = data::D4rlDataset;
+const BufferArray kBufferArrays[] = {
+    {"observations", &D::observations, nullptr, &D::obs_dim},
+    {"next_observations", &D::next_observations, nullptr, &D::obs_dim},
+    {"actions", &D::actions, nullptr, &D::act_dim},
+    {"rewards", &D::rewards, nullptr, nullptr},
+    {"qpos", &D::qpos, nullptr, &D::nq},
+    {"qvel", &D::qvel, nullptr, &D::nv},
+    {"action_log_probs", &D::action_log_probs, nullptr, nullptr},
+    {"terminals", nullptr, &D::terminals, nullptr},
+    {"timeouts", nullptr, &D::timeouts, nullptr},
+};
+
 std::string policy_file_name(std::int64_t step) {
   char name[64];
   std::snprintf(name, sizeof(name), "step_%08lld.safetensors", static_cast<long long>(step));
@@ -184,24 +207,15 @@ void save_state(const fs::path& dir, const CollectTrainOptions& o, double medium
   TensorFile f;
   save_learner_state(learner, f);
   const data::D4rlDataset& d = buffer.dataset();
-  auto put = [&](const std::string& name, const std::vector<float>& v, int width) {
+  for (const BufferArray& a : kBufferArrays) {
+    const std::int64_t width = a.row_width(d);
+    const auto n = static_cast<std::ptrdiff_t>(d.rows * width);
     Tensor t;
     t.shape = {d.rows, width};
-    t.values.assign(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(d.rows * width));
-    f.tensors["buffer." + name] = std::move(t);
-  };
-  auto put_flags = [&](const std::string& name, const std::vector<std::uint8_t>& v) {
-    f.tensors["buffer." + name] = {{d.rows, 1}, std::vector<float>(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(d.rows))};
-  };
-  put("observations", d.observations, d.obs_dim);
-  put("next_observations", d.next_observations, d.obs_dim);
-  put("actions", d.actions, d.act_dim);
-  put("rewards", d.rewards, 1);
-  put("qpos", d.qpos, d.nq);
-  put("qvel", d.qvel, d.nv);
-  put("action_log_probs", d.action_log_probs, 1);
-  put_flags("terminals", d.terminals);
-  put_flags("timeouts", d.timeouts);
+    if (a.values) t.values.assign((d.*a.values).begin(), (d.*a.values).begin() + n);
+    else t.values.assign((d.*a.flags).begin(), (d.*a.flags).begin() + n);
+    f.tensors[std::string("buffer.") + a.name] = std::move(t);
+  }
   nlohmann::json checkpoints = nlohmann::json::array();
   for (const auto& c : s.result.checkpoints)
     checkpoints.push_back({c.step, double_bits(c.eval_return), double_bits(c.normalized_score)});
@@ -362,8 +376,7 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const std::functi
                                  const std::function<bool()>& stop_requested) {
   check_train_options(o);
   require(!o.out_dir.empty(), "--out is required");
-  auto e = env::make_env(o.env);
-  const env::EnvSpec spec = e->spec();
+  const env::EnvSpec spec = env::env_spec(o.env);
   const fs::path dir(o.out_dir);
   prepare_output(dir, true, o.overwrite);
   if (o.overwrite) fs::remove(dir / kStateFile);
@@ -421,8 +434,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
     throw Error("--steps " + std::to_string(o.steps) + " is below the " + std::to_string(s.step) +
                 " steps this run has already done");
   check_train_options(o);
-  auto e = env::make_env(o.env);
-  const env::EnvSpec spec = e->spec();
+  const env::EnvSpec spec = env::env_spec(o.env);
 
   const int threads = threads_option > 0 ? threads_option : available_cores();
   ThreadPool pool(threads, nn::init_kernel_thread);
@@ -435,25 +447,17 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   rows.act_dim = spec.act_dim;
   rows.nq = spec.nq;
   rows.nv = spec.nv;
-  auto take = [&](const std::string& name, std::vector<float>& to, int width) {
-    const Tensor& t = f.file().at("buffer." + name, path);
-    if (t.values.size() != static_cast<std::size_t>(s.step * width))
-      throw Error(path + ": tensor 'buffer." + name + "' has " + std::to_string(t.values.size()) + " values, " +
-                  std::to_string(s.step) + " steps of " + spec.name + " need " + std::to_string(s.step * width));
-    to = std::move(f.file().tensors.find("buffer." + name)->second.values);  // checksummed already; hundreds of MB
-  };
-  take("observations", rows.observations, spec.obs_dim);
-  take("next_observations", rows.next_observations, spec.obs_dim);
-  take("actions", rows.actions, spec.act_dim);
-  take("rewards", rows.rewards, 1);
-  take("qpos", rows.qpos, spec.nq);
-  take("qvel", rows.qvel, spec.nv);
-  take("action_log_probs", rows.action_log_probs, 1);
-  std::vector<float> flags;
-  take("terminals", flags, 1);
-  rows.terminals.assign(flags.begin(), flags.end());
-  take("timeouts", flags, 1);
-  rows.timeouts.assign(flags.begin(), flags.end());
+  for (const BufferArray& a : kBufferArrays) {
+    const std::string name = std::string("buffer.") + a.name;
+    const auto n = static_cast<std::size_t>(s.step * a.row_width(rows));
+    const Tensor& t = f.file().at(name, path);
+    if (t.values.size() != n)
+      throw Error(path + ": tensor '" + name + "' has " + std::to_string(t.values.size()) + " values, " +
+                  std::to_string(s.step) + " steps of " + spec.name + " need " + std::to_string(n));
+    std::vector<float>& values = f.file().tensors.find(name)->second.values;
+    if (a.values) rows.*a.values = std::move(values);  // checksummed already; hundreds of MB
+    else (rows.*a.flags).assign(values.begin(), values.end());
+  }
   data::DatasetBuilder buffer(std::move(rows), o.steps);
 
   s.sampler = f.rng("rng.sampling");
@@ -487,15 +491,12 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   fs::resize_file(dir / "training_log.jsonl", static_cast<std::uintmax_t>(s.log_bytes));
   fs::remove(dir / "collect.json");
   fs::remove(dir / "buffer.hdf5");
-  for (const fs::path& folder : {dir, dir / "policies"}) {
-    for (const auto& entry : fs::directory_iterator(folder)) {
-      const std::string name = entry.path().filename().string();
-      long long step = 0;
-      // A process killed while writing leaves its temporary file behind; it is never read.
-      if (name.find(".tmp-") != std::string::npos ||
-          (std::sscanf(name.c_str(), "step_%lld.safetensors", &step) == 1 && step > s.step))
-        fs::remove(entry.path());
-    }
+  remove_temporary_files(dir.string());
+  remove_temporary_files((dir / "policies").string());
+  for (const auto& entry : fs::directory_iterator(dir / "policies")) {
+    long long step = 0;
+    if (std::sscanf(entry.path().filename().c_str(), "step_%lld.safetensors", &step) == 1 && step > s.step)
+      fs::remove(entry.path());
   }
   if (!s.result.medium.file.empty())
     fs::copy_file(s.result.medium.file, dir / "medium.safetensors", fs::copy_options::overwrite_existing);

@@ -44,6 +44,12 @@ void write_file_atomically(const std::string& path, const std::string& bytes) {
   }
 }
 
+void remove_temporary_files(const std::string& folder) {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(folder, ec))
+    if (entry.path().filename().string().find(".tmp-") != std::string::npos) std::filesystem::remove(entry.path(), ec);
+}
+
 void write_safetensors(const std::string& path, const TensorFile& file) {
   nlohmann::json header = nlohmann::json::object();
   if (!file.metadata.empty()) header["__metadata__"] = file.metadata;

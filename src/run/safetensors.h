@@ -29,4 +29,8 @@ TensorFile read_safetensors(const std::string& path);
 // Writes `bytes` to `path` atomically (temporary file in the same folder, fsync, rename).
 void write_file_atomically(const std::string& path, const std::string& bytes);
 
+// Removes the temporary files (`<name>.tmp-<pid>`) that these writers and the D4RL writer
+// leave in `folder` when their process is killed mid-write; they are never read.
+void remove_temporary_files(const std::string& folder);
+
 }  // namespace edac::run

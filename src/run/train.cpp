@@ -3,19 +3,15 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <iomanip>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "algo/bc.h"
 #include "algo/cql.h"
@@ -446,10 +442,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   const fs::path dir(run_dir);
   fs::create_directories(dir / "checkpoints");
   if (resuming) {
-    // A process killed while writing leaves its temporary file behind; it is never read.
-    std::error_code ec;
-    for (const auto& entry : fs::directory_iterator(dir / "checkpoints", ec))
-      if (entry.path().filename().string().find(".tmp-") != std::string::npos) fs::remove(entry.path(), ec);
+    remove_temporary_files((dir / "checkpoints").string());
     const auto checkpoints = step_checkpoints(run_dir);
     if (checkpoints.empty())
       throw Error(run_dir + ": no checkpoint to resume from (start a new run with --overwrite)");
