@@ -13,19 +13,15 @@ import json
 import os
 import random
 import shutil
-import signal
 import subprocess
 import sys
 import time
 
+from stop_and_resume import fail, stop_and_resume
+
 STEPS = 6000
 ARGS = ["hopper", "--start-steps", "500", "--checkpoint-every", "1000", "--state-every", "1200",
         "--eval-episodes", "1", "--hidden", "32,32", "--threads", "1"]
-
-
-def fail(message):
-    print("FAIL: " + message)
-    sys.exit(1)
 
 
 def read(path):
@@ -92,38 +88,15 @@ def main():
     print(f"uninterrupted run: {duration:.2f} s")
 
     stopped = os.path.join(work, "stopped")
-    signals = [signal.SIGKILL, signal.SIGINT, signal.SIGTERM]
-    kills = 0
-    first = True
-    while True:
-        if first or not os.path.exists(os.path.join(stopped, "state.safetensors")):
-            command = [edac, "collect", "train", *ARGS, "--steps", str(STEPS), "--out", stopped, "--overwrite"]
-        else:
-            command = [edac, "collect", "train", "--resume", stopped]
-        first = False
-        proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        if kills < 8:
-            delay = rng.uniform(0.05, duration * 0.6)
-            try:
-                proc.wait(timeout=delay)
-            except subprocess.TimeoutExpired:
-                sig = signals[kills % len(signals)]
-                proc.send_signal(sig)
-                kills += 1
-                out, err = proc.communicate(timeout=120)
-                print(f"  sent {sig.name} after {delay:.2f} s: exit {proc.returncode}")
-                if proc.returncode == 0:
-                    break  # the signal came during the last episode: the run finished normally
-                if sig != signal.SIGKILL:
-                    if proc.returncode != 128 + sig:
-                        fail(f"{sig.name} gave exit code {proc.returncode}: {err}")
-                    if "--resume" not in out:
-                        fail(f"after {sig.name} the output does not say how to resume: {out}")
-                continue
-        _, err = proc.communicate(timeout=600)
-        if proc.returncode != 0:
-            fail(f"{' '.join(command)} exited {proc.returncode}: {err}")
-        break
+
+    def check_stopped(sig, out):
+        if "--resume" not in out:
+            fail(f"after {sig.name} the output does not say how to resume: {out}")
+
+    kills = stop_and_resume([edac, "collect", "train", *ARGS, "--steps", str(STEPS), "--out", stopped, "--overwrite"],
+                            [edac, "collect", "train", "--resume", stopped],
+                            lambda: os.path.exists(os.path.join(stopped, "state.safetensors")), rng, duration * 0.6,
+                            check_stopped)
     print(f"finished after {kills} stops")
     n = same_run(reference, stopped, "stopped and resumed")
     print(f"OK: {n} policies, the buffer and the log identical to the uninterrupted run")
@@ -133,8 +106,13 @@ def main():
     subprocess.run([edac, "collect", "train", *ARGS, "--steps", "3500", "--out", extended], check=True,
                    stdout=subprocess.DEVNULL)
     refused(edac, ["--resume", extended, "--seed", "3"], "--seed cannot be changed", extended)
-    refused(edac, ["--resume", extended, "--steps", "100"], "below the", extended)
+    refused(edac, ["--resume", extended, "--steps", "3500"], "would not extend this run", extended)
     refused(edac, ["--resume", extended], "pass --steps with a larger number", extended)
+    # As if killed while writing the finished run's buffer: resumable, but not below its saved state.
+    unfinished = os.path.join(work, "unfinished")
+    shutil.copytree(extended, unfinished)
+    os.remove(os.path.join(unfinished, "collect.json"))
+    refused(edac, ["--resume", unfinished, "--steps", "100"], "steps this run has already done", unfinished)
     refused(edac, ["--resume", os.path.join(work, "nowhere")], "no state.safetensors", extended)
     corrupt = os.path.join(work, "corrupt")
     shutil.copytree(extended, corrupt)

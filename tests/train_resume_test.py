@@ -10,11 +10,12 @@ import os
 import random
 import re
 import shutil
-import signal
 import struct
 import subprocess
 import sys
 import time
+
+from stop_and_resume import fail, stop_and_resume
 
 
 def read_safetensors(path):
@@ -26,11 +27,6 @@ def read_safetensors(path):
     body = data[8 + n:]
     tensors = {k: body[v["data_offsets"][0]:v["data_offsets"][1]] for k, v in header.items()}
     return meta, tensors
-
-
-def fail(message):
-    print("FAIL: " + message)
-    sys.exit(1)
 
 
 def main():
@@ -59,45 +55,19 @@ def main():
     print(f"uninterrupted run: {duration:.2f} s")
 
     stopped = os.path.join(work, "stopped")
-    signals = [signal.SIGKILL, signal.SIGINT, signal.SIGTERM]
-    kills = 0
-    finished = False
-    first = True
-    while not finished:
+
+    def can_resume():
         # A kill during the first checkpoint's write leaves only its temporary file.
-        has_checkpoint = os.path.isdir(os.path.join(stopped, "checkpoints")) and any(
-            re.fullmatch(r"step_\d+\.safetensors", n) for n in os.listdir(os.path.join(stopped, "checkpoints")))
-        if first or not has_checkpoint:
-            command = [edac, "train", *args, "--run_dir", stopped, "--overwrite"]
-        else:
-            command = [edac, "train", "--resume", stopped]
-        first = False
-        proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-        if kills < 8:
-            delay = rng.uniform(0.05, duration * 0.7)
-            try:
-                proc.wait(timeout=delay)
-            except subprocess.TimeoutExpired:
-                sig = signals[kills % len(signals)]
-                proc.send_signal(sig)
-                kills += 1
-                _, err = proc.communicate(timeout=120)
-                print(f"  sent {sig.name} after {delay:.2f} s: exit {proc.returncode}")
-                if proc.returncode == 0:
-                    # The signal came after the last update: the run finished normally.
-                    finished = True
-                    break
-                if sig != signal.SIGKILL and proc.returncode not in (128 + sig, -sig):
-                    fail(f"{sig.name} gave exit code {proc.returncode}: {err}")
-                if sig != signal.SIGKILL and proc.returncode == 128 + sig:
-                    with open(os.path.join(stopped, "summary.json")) as f:
-                        if json.load(f)["status"] != "interrupted":
-                            fail("summary.json does not say interrupted after " + sig.name)
-                continue
-        _, err = proc.communicate(timeout=600)
-        if proc.returncode != 0:
-            fail(f"{' '.join(command)} exited {proc.returncode}: {err}")
-        finished = True
+        folder = os.path.join(stopped, "checkpoints")
+        return os.path.isdir(folder) and any(re.fullmatch(r"step_\d+\.safetensors", n) for n in os.listdir(folder))
+
+    def check_stopped(sig, _):
+        with open(os.path.join(stopped, "summary.json")) as f:
+            if json.load(f)["status"] != "interrupted":
+                fail("summary.json does not say interrupted after " + sig.name)
+
+    kills = stop_and_resume([edac, "train", *args, "--run_dir", stopped, "--overwrite"],
+                            [edac, "train", "--resume", stopped], can_resume, rng, duration * 0.7, check_stopped)
     print(f"finished after {kills} stops")
 
     for name in ("metrics.jsonl", "metrics.csv"):

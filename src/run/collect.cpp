@@ -426,9 +426,16 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   CollectState s;
   s.step = f.integer("step");
   s.episode = static_cast<int>(f.integer("episode"));
-  if (steps <= 0 && fs::exists(dir / "collect.json"))
-    throw Error(run_dir + ": this run finished its " + std::to_string(o.steps) +
-                " steps; pass --steps with a larger number to extend it");
+  if (fs::exists(dir / "collect.json")) {
+    // Extending re-runs from the last state (an episode end), so a smaller --steps would overwrite the
+    // finished run's later policies and buffer with a shorter run.
+    if (steps <= 0)
+      throw Error(run_dir + ": this run finished its " + std::to_string(o.steps) +
+                  " steps; pass --steps with a larger number to extend it");
+    if (steps <= o.steps)
+      throw Error("--steps " + std::to_string(steps) + " would not extend this run, which finished its " +
+                  std::to_string(o.steps) + " steps");
+  }
   if (steps > 0) o.steps = steps;
   if (o.steps < s.step)
     throw Error("--steps " + std::to_string(o.steps) + " is below the " + std::to_string(s.step) +
