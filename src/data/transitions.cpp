@@ -139,17 +139,21 @@ DatasetBuilder::DatasetBuilder(D4rlDataset rows, std::int64_t reserve_rows) : d_
   reserve(std::max<std::int64_t>(reserve_rows, d_.rows));
 }
 
+template <class F>
+void DatasetBuilder::for_each_array(F f) {
+  f(d_.observations, d_.obs_dim);
+  f(d_.next_observations, d_.obs_dim);
+  f(d_.actions, d_.act_dim);
+  f(d_.qpos, d_.nq);
+  f(d_.qvel, d_.nv);
+  f(d_.rewards, 1);
+  f(d_.terminals, 1);
+  f(d_.timeouts, 1);
+  f(d_.action_log_probs, 1);
+}
+
 void DatasetBuilder::reserve(std::int64_t rows) {
-  const std::size_t r = static_cast<std::size_t>(rows);
-  d_.observations.reserve(r * d_.obs_dim);
-  d_.next_observations.reserve(r * d_.obs_dim);
-  d_.actions.reserve(r * d_.act_dim);
-  d_.qpos.reserve(r * d_.nq);
-  d_.qvel.reserve(r * d_.nv);
-  d_.rewards.reserve(r);
-  d_.terminals.reserve(r);
-  d_.timeouts.reserve(r);
-  d_.action_log_probs.reserve(r);
+  for_each_array([&](auto& v, int width) { v.reserve(static_cast<std::size_t>(rows) * width); });
 }
 
 void DatasetBuilder::append(const double* obs, const double* act, double reward, const double* next_obs, bool terminal,
@@ -197,16 +201,7 @@ void DatasetBuilder::sample(Rng& rng, int B, SampledBatch& batch, std::int64_t n
 
 void DatasetBuilder::truncate(std::int64_t rows) {
   if (rows >= d_.rows) return;
-  const std::size_t r = static_cast<std::size_t>(rows);
-  d_.observations.resize(r * d_.obs_dim);
-  d_.next_observations.resize(r * d_.obs_dim);
-  d_.actions.resize(r * d_.act_dim);
-  d_.qpos.resize(r * d_.nq);
-  d_.qvel.resize(r * d_.nv);
-  d_.rewards.resize(r);
-  d_.terminals.resize(r);
-  d_.timeouts.resize(r);
-  d_.action_log_probs.resize(r);
+  for_each_array([&](auto& v, int width) { v.resize(static_cast<std::size_t>(rows) * width); });
   d_.rows = rows;
 }
 

@@ -80,6 +80,9 @@ class DatasetBuilder {
   void truncate(std::int64_t rows);
 
  private:
+  // Calls f(array, values per row) for each of the builder's arrays.
+  template <class F>
+  void for_each_array(F f);
   void reserve(std::int64_t rows);
   D4rlDataset d_;
 };
