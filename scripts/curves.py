@@ -3,19 +3,28 @@
 evaluation (every STEP updates), then CORL's "last" (final evaluation) and "best" (maximum).
 
   scripts/curves.py RUN_DIR... [--every 10000] [--markdown]
+
+Arguments that are not directories (log files beside the runs) are passed over.
 """
 import argparse
 import json
 import os
+import sys
 
 
 def load(run_dir):
+    path = os.path.join(run_dir, "metrics.jsonl")
+    if not os.path.exists(path):
+        sys.exit(f"curves.py: {run_dir}: not an edac train run directory (no metrics.jsonl)")
     rows = []
-    with open(os.path.join(run_dir, "metrics.jsonl")) as f:
-        for line in f:
+    with open(path) as f:
+        for number, line in enumerate(f, 1):
             line = line.strip()
             if line:
-                rows.append(json.loads(line))
+                try:
+                    rows.append(json.loads(line))
+                except json.JSONDecodeError as e:
+                    sys.exit(f"curves.py: {path}:{number}: not JSON ({e.msg})")
     evals = [(r["updates"], r["normalized_score"]) for r in rows if "normalized_score" in r]
     wall = None
     timing = os.path.join(run_dir, "timing.jsonl")
@@ -33,7 +42,10 @@ def main():
     parser.add_argument("--every", type=int, default=10000, help="show evaluations at multiples of this many updates")
     parser.add_argument("--markdown", action="store_true")
     args = parser.parse_args()
-    curves = {run: load(run) for run in args.runs}
+    # Files beside the run directories (logs, as `runs/curves/*` gives) are passed over.
+    curves = {run: load(run) for run in args.runs if os.path.isdir(run)}
+    if not curves:
+        sys.exit("curves.py: none of the arguments is a directory")
     points = sorted({u for evals, _ in curves.values() for u, _ in evals if u % args.every == 0})
     header = ["run", "updates", "wall h"] + [f"{p // 1000}k" for p in points] + ["last", "best"]
     out = []
