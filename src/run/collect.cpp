@@ -361,6 +361,18 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
   return result;
 }
 
+// collect.json, which a finished run writes last.
+nlohmann::json read_summary(const fs::path& run) {
+  const fs::path path = run / "collect.json";
+  std::ifstream in(path);
+  if (!in) throw Error(path.string() + ": missing (not a finished collect train directory?)");
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error(path.string() + ": malformed: " + e.what());
+  }
+}
+
 void check_train_options(const CollectTrainOptions& o) {
   require(o.steps >= 1, "--steps must be at least 1");
   require(o.checkpoint_every >= 1, "--checkpoint-every must be at least 1");
@@ -428,13 +440,20 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   s.episode = static_cast<int>(f.integer("episode"));
   if (fs::exists(dir / "collect.json")) {
     // Extending re-runs from the last state (an episode end), so a smaller --steps would overwrite the
-    // finished run's later policies and buffer with a shorter run.
+    // finished run's later policies and buffer with a shorter run. The finished count is
+    // collect.json's: an extension can finish without saving a newer state.
+    std::int64_t finished = 0;
+    try {
+      finished = read_summary(dir).at("steps").get<std::int64_t>();
+    } catch (const nlohmann::json::exception&) {
+      throw Error((dir / "collect.json").string() + ": no integer 'steps'");
+    }
     if (steps <= 0)
-      throw Error(run_dir + ": this run finished its " + std::to_string(o.steps) +
+      throw Error(run_dir + ": this run finished its " + std::to_string(finished) +
                   " steps; pass --steps with a larger number to extend it");
-    if (steps <= o.steps)
+    if (steps <= finished)
       throw Error("--steps " + std::to_string(steps) + " would not extend this run, which finished its " +
-                  std::to_string(o.steps) + " steps");
+                  std::to_string(finished) + " steps");
   }
   if (steps > 0) o.steps = steps;
   if (o.steps < s.step)
@@ -571,14 +590,7 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
     require(!o.run_dir.empty(), "the " + o.kind + " dataset comes from a `edac collect train` run: pass --run DIR");
     const fs::path run(o.run_dir);
     out = data::read_d4rl((run / "buffer.hdf5").string());
-    std::ifstream in(run / "collect.json");
-    if (!in) throw Error((run / "collect.json").string() + ": missing (not a finished collect train directory?)");
-    nlohmann::json summary;
-    try {
-      summary = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::exception& e) {
-      throw Error((run / "collect.json").string() + ": malformed: " + e.what());
-    }
+    const nlohmann::json summary = read_summary(run);
     // medium-replay: the buffer until the medium checkpoint; full-replay: the replay buffer at
     // the end of training, i.e. its newest buffer_size rows.
     std::int64_t first = 0, rows = out.rows;
