@@ -63,7 +63,6 @@ class CheckedStateFile {
   double bits(const std::string& key) const;  // a double_bits entry
   Rng rng(const std::string& key) const;      // an rng_text entry
   TensorFile& file() { return file_; }
-  const std::string& path() const { return path_; }
 
  private:
   TensorFile file_;
