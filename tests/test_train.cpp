@@ -174,6 +174,33 @@ TEST(TrainConfig, ValidationNamesTheKey) {
   EXPECT_EQ(invalid([](TrainConfig&) {}), "");
 }
 
+TEST(TrainConfig, ValidationPointsAtWhereTheValueWasSet) {
+  auto invalid = [](const std::string& yaml, const std::vector<std::pair<std::string, std::string>>& overrides) {
+    return error_of([&] {
+      TrainConfig c;
+      std::vector<std::string> notes;
+      run::ConfigOrigins origins;
+      run::apply_yaml(c, yaml, "my.yaml", notes, &origins);
+      for (const auto& [k, v] : overrides) run::apply_override(c, k, v, notes, &origins);
+      run::validate(c, origins);
+    });
+  };
+  EXPECT_EQ(invalid("algorithm: edac\nnum_critics: 0\n", {}), "my.yaml:2:14: num_critics = 0 must be in [1, 10000]");
+  // The last source to set a key is the one named; aliases name the key they set.
+  EXPECT_EQ(invalid("num_critics: 0\n", {{"num-critics", "-3"}}), "--num-critics: num_critics = -3 must be in [1, 10000]");
+  EXPECT_EQ(invalid("discount: 1.5\n", {}), "my.yaml:1:11: gamma = 1.5 must be in [0, 1]");
+  EXPECT_EQ(invalid("algorithm: td3\n", {}), "my.yaml:1:12: algorithm = 'td3' must be edac, sac-n, cql or bc");
+  // CORL's step counts become epochs, which must fit.
+  EXPECT_EQ(invalid("max_timesteps: 1e15\n", {}),
+            "my.yaml: max_timesteps (1000000000000000) is more than 1e9 epochs of 1000 updates");
+  // A combination names the key it reports, with its own origin; an unset key is marked as the default.
+  EXPECT_EQ(invalid("algorithm: sac-n\n", {{"eta", "2"}}),
+            "--eta: eta = 2.0 must be 0 for sac-n (SAC-N is EDAC with eta = 0); use algorithm edac for eta > 0");
+  EXPECT_EQ(invalid("temperature: learned-with-floor\n", {}),
+            "config: alpha_min = 0.0 (the default) must be > 0 with temperature learned-with-floor");
+  EXPECT_EQ(invalid("reduction: softmin-0\n", {}).rfind("my.yaml:1:12: reduction: ", 0), 0u);
+}
+
 TEST(TrainConfig, OverridesAcceptBothSpellingsAndBooleanFlags) {
   const auto pairs = run::parse_override_args(
       {"--eta", "0.5", "--batch-size=128", "--normalize", "--target_entropy", "-3", "--reduction", "mean-2"});

@@ -57,12 +57,15 @@ int run_train(CLI::App& cmd) {
     result = run::resume(a.resume, overrides, hooks);
   } else {
     run::TrainConfig config;
-    if (!a.preset.empty()) run::apply_yaml(config, run::preset_text(a.preset), "preset " + a.preset, notes);
-    if (!a.config_file.empty()) run::apply_yaml_file(config, a.config_file, notes);
-    for (const auto& [key, value] : overrides) run::apply_override(config, key, value, notes);
+    run::ConfigOrigins origins;
+    if (!a.preset.empty())
+      run::apply_yaml(config, run::preset_text(a.preset), "preset " + a.preset, notes, &origins);
+    if (!a.config_file.empty()) run::apply_yaml_file(config, a.config_file, notes, &origins);
+    for (const auto& [key, value] : overrides) run::apply_override(config, key, value, notes, &origins);
     for (const auto& n : notes) std::fprintf(stderr, "edac: note: %s\n", n.c_str());
+    // Here, where it is known which line or flag set each key, so an error can point at it.
+    run::validate(config, origins);
     if (a.print_config) {
-      run::validate(config);
       run::resolve_defaults(config);
       std::cout << run::to_yaml(config);
       return 0;

@@ -703,7 +703,8 @@ TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::
   if (!fs::exists(config_path, ec)) throw Error(run_dir + ": not a run directory (no config.yaml)");
   TrainConfig c;
   std::vector<std::string> notes;
-  apply_yaml_file(c, config_path, notes);
+  ConfigOrigins origins;
+  apply_yaml_file(c, config_path, notes, &origins);
   const std::string fingerprint = config_fingerprint(c);
   bool config_changed = false;
   for (const auto& [key, value] : overrides) {
@@ -712,10 +713,10 @@ TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::
     if (k != "threads" && k != "eval_envs" && k != "progress" && k != "num_epochs" && k != "keep_checkpoints")
       throw Error("--" + key + ": cannot be changed on --resume (only threads, eval_envs, progress, keep_checkpoints "
                   "and num_epochs can); start a new run for other settings");
-    apply_override(c, k, value, notes);
+    apply_override(c, k, value, notes, &origins);
     config_changed = true;
   }
-  validate(c);
+  validate(c, origins);
   if (config_fingerprint(c) != fingerprint) throw Error("internal: resume overrides changed the fingerprint");
   c.run_dir = run_dir;
   return run_loop(c, prepare_data(c, env::env_spec(c.env_name)), run_dir, true, config_changed, hooks);

@@ -259,11 +259,15 @@ struct StepKeys {
 };
 
 void apply_key(TrainConfig& c, std::string key, const std::string& text, bool is_null, const std::string& where,
-               std::vector<std::string>& notes, StepKeys& steps) {
+               std::vector<std::string>& notes, StepKeys& steps, ConfigOrigins* origins) {
   std::replace(key.begin(), key.end(), '-', '_');
   if (auto a = aliases().find(key); a != aliases().end()) key = a->second;
-  for (const auto& o : options())
-    if (key == o.name) return set_field(c, o, text, is_null, where);
+  for (const auto& o : options()) {
+    if (key != o.name) continue;
+    set_field(c, o, text, is_null, where);
+    if (origins) (*origins)[key] = where;
+    return;
+  }
   if (auto i = ignored().find(key); i != ignored().end()) {
     notes.push_back(where + ": '" + key + "' accepted and not used (" + i->second + ")");
     return;
@@ -290,6 +294,7 @@ void apply_key(TrainConfig& c, std::string key, const std::string& text, bool is
     bool b = true;
     if (!parse_bool(text, b)) throw Error(where + ": " + key + ": expected true or false, got '" + text + "'");
     c.temperature = b ? "learned" : "fixed";
+    if (origins) (*origins)["temperature"] = where;
     return;
   }
   if (key == "max_timesteps" || key == "eval_freq" || key == "max_traj_len") {
@@ -319,12 +324,18 @@ void resolve_steps(TrainConfig& c, const StepKeys& steps, const std::string& whe
     if (*steps.max_timesteps % per_epoch != 0)
       throw Error(where + ": max_timesteps (" + std::to_string(*steps.max_timesteps) +
                   ") must be a multiple of num_updates_on_epoch (" + std::to_string(per_epoch) + ")");
+    if (*steps.max_timesteps / per_epoch > 1000000000)
+      throw Error(where + ": max_timesteps (" + std::to_string(*steps.max_timesteps) + ") is more than 1e9 epochs of " +
+                  std::to_string(per_epoch) + " updates");
     c.num_epochs = static_cast<int>(*steps.max_timesteps / per_epoch);
   }
   if (steps.eval_freq) {
     if (*steps.eval_freq % per_epoch != 0)
       throw Error(where + ": eval_freq (" + std::to_string(*steps.eval_freq) +
                   ") must be a multiple of num_updates_on_epoch (" + std::to_string(per_epoch) + ")");
+    if (*steps.eval_freq / per_epoch > 1000000000)
+      throw Error(where + ": eval_freq (" + std::to_string(*steps.eval_freq) + ") is more than 1e9 epochs of " +
+                  std::to_string(per_epoch) + " updates");
     c.eval_every = static_cast<int>(*steps.eval_freq / per_epoch);
   }
 }
@@ -354,7 +365,7 @@ std::vector<OptionInfo> train_options() {
 }
 
 void apply_yaml(TrainConfig& config, const std::string& text, const std::string& source,
-                std::vector<std::string>& notes) {
+                std::vector<std::string>& notes, ConfigOrigins* origins) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -375,23 +386,24 @@ void apply_yaml(TrainConfig& config, const std::string& text, const std::string&
     if (!value.IsScalar() && !value.IsNull())
       throw Error(at(source, value.Mark()) + ": " + name + ": expected a single value, not a list or mapping");
     apply_key(config, name, value.IsNull() ? std::string() : value.Scalar(), value.IsNull(), at(source, value.Mark()),
-              notes, steps);
+              notes, steps, origins);
   }
   resolve_steps(config, steps, source);
 }
 
-void apply_yaml_file(TrainConfig& config, const std::string& path, std::vector<std::string>& notes) {
+void apply_yaml_file(TrainConfig& config, const std::string& path, std::vector<std::string>& notes,
+                     ConfigOrigins* origins) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot read config file '" + path + "'");
   std::ostringstream text;
   text << in.rdbuf();
-  apply_yaml(config, text.str(), path, notes);
+  apply_yaml(config, text.str(), path, notes, origins);
 }
 
 void apply_override(TrainConfig& config, const std::string& key, const std::string& value,
-                    std::vector<std::string>& notes) {
+                    std::vector<std::string>& notes, ConfigOrigins* origins) {
   StepKeys steps;
-  apply_key(config, key, value, false, "--" + key, notes, steps);
+  apply_key(config, key, value, false, "--" + key, notes, steps, origins);
   resolve_steps(config, steps, "--" + key);
 }
 
@@ -438,13 +450,27 @@ void resolve_defaults(TrainConfig& c) {
   if (!c.eta) c.eta = c.algorithm == "edac" ? 1.0 : 0.0;
 }
 
-void validate(const TrainConfig& c) {
+void validate(const TrainConfig& c, const ConfigOrigins& origins) {
   auto positive = [](double v) { return std::isfinite(v) && v > 0; };
-  auto check = [](bool ok, const std::string& key, const std::string& what) {
-    if (!ok) throw Error("config: " + key + " " + what);
+  // "<where it was set>: <key> = <value> <what is wrong>"; a key nobody set is at its default.
+  auto where = [&](const std::string& key) {
+    const auto o = origins.find(key);
+    return o != origins.end() ? o->second : std::string("config");
+  };
+  auto check = [&](bool ok, const std::string& key, const std::string& what) {
+    if (ok) return;
+    std::string shown;
+    for (const auto& o : options()) {
+      if (key != o.name) continue;
+      shown = value_text(c, o.field);
+      if (type_of(o.field) == OptionType::text) shown = "'" + shown + "'";
+      if (type_of(o.field) == OptionType::optional_real && shown.empty()) shown = "empty";
+    }
+    if (!origins.count(key)) shown += " (the default)";
+    throw Error(where(key) + ": " + key + " = " + shown + " " + what);
   };
   check(c.algorithm == "edac" || c.algorithm == "sac-n" || c.algorithm == "cql" || c.algorithm == "bc", "algorithm",
-        "must be edac, sac-n, cql or bc (got '" + c.algorithm + "')");
+        "must be edac, sac-n, cql or bc");
   check(!c.env_name.empty(), "env_name", "must name a task, e.g. halfcheetah-medium-v2");
   check(c.num_critics >= 1 && c.num_critics <= 10000, "num_critics", "must be in [1, 10000]");
   check(!c.eta || (std::isfinite(*c.eta) && *c.eta >= 0), "eta", "must be ≥ 0");
@@ -465,10 +491,10 @@ void validate(const TrainConfig& c) {
   try {
     algo::parse_reduction(c.reduction);
   } catch (const Error& e) {
-    throw Error(std::string("config: reduction: ") + e.what());
+    throw Error(where("reduction") + ": reduction: " + e.what());
   }
   check(c.temperature == "learned" || c.temperature == "fixed" || c.temperature == "learned-with-floor", "temperature",
-        "must be learned, fixed or learned-with-floor (got '" + c.temperature + "')");
+        "must be learned, fixed or learned-with-floor");
   check(positive(c.alpha), "alpha", "must be > 0");
   check(c.temperature != "learned-with-floor" || positive(c.alpha_min), "alpha_min",
         "must be > 0 with temperature learned-with-floor");
@@ -477,8 +503,10 @@ void validate(const TrainConfig& c) {
   check(c.cql_n_actions >= 1 && c.cql_n_actions <= 1000, "cql_n_actions", "must be in [1, 1000]");
   check(positive(c.cql_temp), "cql_temp", "must be > 0");
   check(std::isfinite(c.cql_alpha) && c.cql_alpha >= 0, "cql_alpha", "must be ≥ 0");
-  check(c.cql_clip_diff_min < c.cql_clip_diff_max, "cql_clip_diff_min", "must be below cql_clip_diff_max");
-  check(std::isfinite(c.reward_scale) && std::isfinite(c.reward_bias), "reward_scale", "and reward_bias must be finite");
+  check(c.cql_clip_diff_min < c.cql_clip_diff_max, "cql_clip_diff_min",
+        "must be below cql_clip_diff_max (" + format_real(c.cql_clip_diff_max) + ")");
+  check(std::isfinite(c.reward_scale), "reward_scale", "must be finite");
+  check(std::isfinite(c.reward_bias), "reward_bias", "must be finite");
   check(c.buffer_size >= 0, "buffer_size", "must be ≥ 0");
   check(c.num_epochs >= 1, "num_epochs", "must be at least 1");
   check(c.num_updates_on_epoch >= 1, "num_updates_on_epoch", "must be at least 1");

@@ -5,6 +5,7 @@
 #pragma once
 #include <cstdint>
 #include <limits>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -85,16 +86,21 @@ struct OptionInfo {
 std::vector<OptionInfo> train_options();
 std::string type_name(OptionType type);
 
+// Where each key got its value ("my.yaml:3:14", "--eta", "preset edac/hopper-medium:4:14"),
+// so that validate() points at the line or flag to fix. Keys left at their defaults are absent.
+using ConfigOrigins = std::map<std::string, std::string>;
+
 // Applies `text` (YAML) to `config`; `source` names it in errors ("configs/x.yaml",
 // "preset edac/hopper-medium"). Errors carry the line and column. `notes` collects messages
-// about accepted-but-unused keys.
+// about accepted-but-unused keys; `origins`, if given, records where each key was set.
 void apply_yaml(TrainConfig& config, const std::string& text, const std::string& source,
-                std::vector<std::string>& notes);
-void apply_yaml_file(TrainConfig& config, const std::string& path, std::vector<std::string>& notes);
+                std::vector<std::string>& notes, ConfigOrigins* origins = nullptr);
+void apply_yaml_file(TrainConfig& config, const std::string& path, std::vector<std::string>& notes,
+                     ConfigOrigins* origins = nullptr);
 
 // One override: key (config name; dashes read as underscores) and its value text.
 void apply_override(TrainConfig& config, const std::string& key, const std::string& value,
-                    std::vector<std::string>& notes);
+                    std::vector<std::string>& notes, ConfigOrigins* origins = nullptr);
 
 // Splits `--key value` / `--key=value` arguments into (key, value) pairs; a boolean key with no
 // value means true. Throws edac::Error naming a malformed argument.
@@ -104,8 +110,9 @@ std::vector<std::pair<std::string, std::string>> parse_override_args(const std::
 // config.yaml holds the values used.
 void resolve_defaults(TrainConfig& config);
 
-// Ranges and combinations; throws edac::Error naming the key.
-void validate(const TrainConfig& config);
+// Ranges and combinations; throws edac::Error naming the key, its value and, from `origins`,
+// where it was set ("my.yaml:2:14: num_critics = 0 must be in [1, 10000]").
+void validate(const TrainConfig& config, const ConfigOrigins& origins = {});
 
 // The resolved config as YAML that `edac train --config` accepts unchanged.
 std::string to_yaml(const TrainConfig& config);
