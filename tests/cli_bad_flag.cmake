@@ -19,4 +19,6 @@ expect_error(1 "needs num_critics ≥ 2" bench update --num-critics 1 --eta 1 --
 expect_error(1 "unknown update order" bench update --order fast --seconds 0.1)
 expect_error(1 "unknown environment 'ant'; known: halfcheetah, hopper, walker2d" env info ant)
 expect_error(1 "--policy: unknown policy 'smart'" env run hopper --policy smart)
-expect_error(2 "edac: error:" env run hopper --episodes 0)
+expect_error(2 "--episodes: must be > 0, got 0" env run hopper --episodes 0)
+expect_error(2 "--envs: must be ≥ 0, got -2" env run hopper --envs -2)
+expect_error(2 "--seconds: must be > 0, got nan" bench update --seconds nan)

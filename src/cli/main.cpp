@@ -30,6 +30,26 @@ namespace {
 
 std::string mj_version_string();
 
+// CLI11 2.1's PositiveNumber and NonNegativeNumber print their bounds as 300-digit doubles;
+// these say what is wanted. A value that is not a number is left to the option's conversion.
+CLI::Validator sign_check(bool zero_allowed) {
+  return CLI::Validator(
+      [zero_allowed](std::string& text) -> std::string {
+        std::size_t used = 0;
+        double value = 0;
+        try {
+          value = std::stod(text, &used);
+        } catch (const std::exception&) {
+          return std::string();
+        }
+        if (used != text.size() || (zero_allowed ? value >= 0 : value > 0)) return std::string();
+        return std::string(zero_allowed ? "must be ≥ 0" : "must be > 0") + ", got " + text;
+      },
+      zero_allowed ? "NONNEGATIVE" : "POSITIVE");
+}
+const CLI::Validator positive = sign_check(false);
+const CLI::Validator non_negative = sign_check(true);
+
 std::vector<int> parse_int_list(const std::string& text, const std::string& flag) {
   std::vector<int> values;
   std::stringstream ss(text);
@@ -53,13 +73,13 @@ std::vector<int> parse_int_list(const std::string& text, const std::string& flag
 void add_bench_update(CLI::App& bench, edac::bench::UpdateBenchOptions& o, std::string& hidden, bool& json) {
   CLI::App* cmd = bench.add_subcommand("update", "Time full SAC-N / EDAC updates on random data");
   cmd->add_option("--num-critics", o.num_critics, "Ensemble size N")->capture_default_str()->check(CLI::Range(1, 10000));
-  cmd->add_option("--eta", o.eta, "EDAC diversity weight (0 = SAC-N)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  cmd->add_option("--eta", o.eta, "EDAC diversity weight (0 = SAC-N)")->capture_default_str()->check(non_negative);
   cmd->add_option("--batch", o.batch_size, "Batch size")->capture_default_str()->check(CLI::Range(1, 1 << 20));
   cmd->add_option("--hidden", hidden, "Hidden layer sizes of critics and actor, comma-separated")->capture_default_str();
-  cmd->add_option("--obs-dim", o.obs_dim, "Observation dimension")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--act-dim", o.act_dim, "Action dimension")->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->add_option("--threads", o.threads, "Threads (0 = all cores)")->capture_default_str()->check(CLI::NonNegativeNumber);
-  cmd->add_option("--seconds", o.seconds, "Timed seconds after warm-up")->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->add_option("--obs-dim", o.obs_dim, "Observation dimension")->capture_default_str()->check(positive);
+  cmd->add_option("--act-dim", o.act_dim, "Action dimension")->capture_default_str()->check(positive);
+  cmd->add_option("--threads", o.threads, "Threads (0 = all cores)")->capture_default_str()->check(non_negative);
+  cmd->add_option("--seconds", o.seconds, "Timed seconds after warm-up")->capture_default_str()->check(positive);
   cmd->add_option("--reduction", o.reduction, "Ensemble reduction: min, mean, mean-K, median, softmin-T")->capture_default_str();
   cmd->add_option("--order", o.order, "Update order: official or corl")->capture_default_str();
   cmd->add_option("--seed", o.seed, "Seed")->capture_default_str();
@@ -459,14 +479,14 @@ int main(int argc, char** argv) {
   edac::bench::EnvBenchOptions env_bench_options;
   CLI::App* bench_env = bench->add_subcommand("env", "Env steps/s: one env, K parallel envs, and a raw mj_step loop");
   bench_env->add_option("name", env_bench_options.env, "Environment (or a D4RL id)")->required();
-  bench_env->add_option("--steps", env_bench_options.steps, "Env steps per measurement")->capture_default_str()->check(CLI::PositiveNumber);
-  bench_env->add_option("--envs", env_bench_options.num_envs, "Parallel envs (0 = all cores)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  bench_env->add_option("--steps", env_bench_options.steps, "Env steps per measurement")->capture_default_str()->check(positive);
+  bench_env->add_option("--envs", env_bench_options.num_envs, "Parallel envs (0 = all cores)")->capture_default_str()->check(non_negative);
   bench_env->add_flag("--json", json, "Print one JSON object");
 
   edac::bench::DataBenchOptions data_bench_options;
   CLI::App* bench_data = bench->add_subcommand("data", "Load a D4RL file, build the replay buffer, time sampling");
-  bench_data->add_option("--rows", data_bench_options.rows, "Rows of the file written first")->capture_default_str()->check(CLI::PositiveNumber);
-  bench_data->add_option("--batch", data_bench_options.batch_size, "Batch size for sampling")->capture_default_str()->check(CLI::PositiveNumber);
+  bench_data->add_option("--rows", data_bench_options.rows, "Rows of the file written first")->capture_default_str()->check(positive);
+  bench_data->add_option("--batch", data_bench_options.batch_size, "Batch size for sampling")->capture_default_str()->check(positive);
   bench_data->add_option("--dir", data_bench_options.dir, "Directory for the temporary file");
   bench_data->add_flag("--json", json, "Print one JSON object");
 
@@ -477,16 +497,16 @@ int main(int argc, char** argv) {
   CLI::App* collect_train = collect_cmd->add_subcommand("train", "Online SAC (N = 2, rlkit settings), checkpointing policies");
   std::string collect_resume;
   CLI::Option* collect_env_option = collect_train->add_option("env", collect_train_options.env, "halfcheetah, hopper or walker2d");
-  CLI::Option* collect_steps_option = collect_train->add_option("--steps", collect_train_options.steps, "Env steps (one update each)")->capture_default_str()->check(CLI::PositiveNumber);
+  CLI::Option* collect_steps_option = collect_train->add_option("--steps", collect_train_options.steps, "Env steps (one update each)")->capture_default_str()->check(positive);
   CLI::Option* collect_out_option = collect_train->add_option("--out", collect_train_options.out_dir, "Run directory (must not exist unless --overwrite)");
   CLI::Option* collect_threads_option = collect_train->add_option("--threads", collect_train_options.threads, "Threads (0 = all cores)")->capture_default_str();
   std::vector<CLI::Option*> collect_run_options = {
       collect_train->add_option("--seed", collect_train_options.seed, "Seed")->capture_default_str(),
-      collect_train->add_option("--start-steps", collect_train_options.start_steps, "Uniform-random warm-up steps")->capture_default_str()->check(CLI::NonNegativeNumber),
-      collect_train->add_option("--buffer-size", collect_train_options.buffer_size, "Replay capacity: updates sample from the newest this many transitions (rlkit's 1e6)")->capture_default_str()->check(CLI::PositiveNumber),
-      collect_train->add_option("--checkpoint-every", collect_train_options.checkpoint_every, "Steps between evaluated checkpoints")->capture_default_str()->check(CLI::PositiveNumber),
-      collect_train->add_option("--state-every", collect_train_options.state_every, "Steps between saved states for --resume (at the next episode end)")->capture_default_str()->check(CLI::PositiveNumber),
-      collect_train->add_option("--eval-episodes", collect_train_options.eval_episodes, "Episodes per evaluation")->capture_default_str()->check(CLI::PositiveNumber),
+      collect_train->add_option("--start-steps", collect_train_options.start_steps, "Uniform-random warm-up steps")->capture_default_str()->check(non_negative),
+      collect_train->add_option("--buffer-size", collect_train_options.buffer_size, "Replay capacity: updates sample from the newest this many transitions (rlkit's 1e6)")->capture_default_str()->check(positive),
+      collect_train->add_option("--checkpoint-every", collect_train_options.checkpoint_every, "Steps between evaluated checkpoints")->capture_default_str()->check(positive),
+      collect_train->add_option("--state-every", collect_train_options.state_every, "Steps between saved states for --resume (at the next episode end)")->capture_default_str()->check(positive),
+      collect_train->add_option("--eval-episodes", collect_train_options.eval_episodes, "Episodes per evaluation")->capture_default_str()->check(positive),
       collect_train->add_option("--hidden", collect_hidden, "Hidden sizes of actor and critics")->capture_default_str()};
   double medium_return = 0;
   CLI::Option* medium_return_option = collect_train->add_option("--medium-return", medium_return, "Return that makes the medium policy (default: 1/3 of D4RL's expert reference)");
@@ -501,7 +521,7 @@ int main(int argc, char** argv) {
   collect_dataset->add_option("env", collect_dataset_options.env, "halfcheetah, hopper or walker2d")->required();
   collect_dataset->add_option("kind", collect_dataset_options.kind, "random, medium, expert, medium-expert, medium-replay, full-replay")->required();
   collect_dataset->add_option("--out", collect_dataset_options.out, "Output HDF5 file (must not exist unless --overwrite)")->required();
-  collect_dataset->add_option("--size", collect_dataset_options.size, "Rows (medium-expert: twice this)")->capture_default_str()->check(CLI::PositiveNumber);
+  collect_dataset->add_option("--size", collect_dataset_options.size, "Rows (medium-expert: twice this)")->capture_default_str()->check(positive);
   collect_dataset->add_option("--seed", collect_dataset_options.seed, "Seed")->capture_default_str();
   collect_dataset->add_option("--medium-policy", collect_dataset_options.medium_policy, "Actor file of the medium policy (default: the shipped policies/<env>/medium.safetensors)");
   collect_dataset->add_option("--expert-policy", collect_dataset_options.expert_policy, "Actor file of the expert policy (default: the shipped policies/<env>/expert.safetensors)");
@@ -516,7 +536,7 @@ int main(int argc, char** argv) {
   eval_cmd->add_option("policy", eval_options.policy, "Actor file, checkpoint (.safetensors) or run directory (its newest checkpoint)")->required();
   eval_cmd->add_flag("--best", eval_options.best, "With a run directory: its best checkpoint");
   eval_cmd->add_option("--env", eval_options.env, "Environment (default: the file's metadata)");
-  eval_cmd->add_option("--episodes", eval_options.episodes, "Episodes")->capture_default_str()->check(CLI::PositiveNumber);
+  eval_cmd->add_option("--episodes", eval_options.episodes, "Episodes")->capture_default_str()->check(positive);
   eval_cmd->add_option("--seed", eval_options.seed, "Seed (CORL's eval_seed is 42)")->capture_default_str();
   eval_cmd->add_option("--envs", eval_options.envs, "Parallel env copies (0 = all cores)")->capture_default_str();
   eval_cmd->add_flag("--stochastic", eval_options.stochastic, "Sample actions instead of tanh(mean)");
@@ -543,9 +563,9 @@ int main(int argc, char** argv) {
   CLI::App* env_run = env_cmd->add_subcommand("run", "Run episodes of a fixed policy and print returns and scores");
   env_run->add_option("name", env_options.name, "halfcheetah, hopper, walker2d or a D4RL id")->required();
   env_run->add_option("--policy", env_options.policy, "random or zero")->capture_default_str();
-  env_run->add_option("--episodes", env_options.episodes, "Episodes")->capture_default_str()->check(CLI::PositiveNumber);
+  env_run->add_option("--episodes", env_options.episodes, "Episodes")->capture_default_str()->check(positive);
   env_run->add_option("--seed", env_options.seed, "Seed (episode j is reset from it)")->capture_default_str();
-  env_run->add_option("--envs", env_options.envs, "Parallel env copies (0 = all cores); results do not depend on it")->capture_default_str()->check(CLI::NonNegativeNumber);
+  env_run->add_option("--envs", env_options.envs, "Parallel env copies (0 = all cores); results do not depend on it")->capture_default_str()->check(non_negative);
   env_run->add_flag("--json", env_options.json, "Print one JSON object");
 
   try {
