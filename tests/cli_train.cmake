@@ -220,7 +220,7 @@ file(READ ${WORK}/edited/config.yaml config)
 string(REPLACE "num_critics: 3" "num_critics: 5" config "${config}")
 file(WRITE ${WORK}/edited/config.yaml "${config}")
 edac(train --resume ${WORK}/edited)
-expect_error("edited config" "different config")
+expect_error("edited config" "different config than the run's config.yaml (checkpoint vs config.yaml: num_critics 3 vs 5)")
 edac(train --resume ${WORK}/run --eta 2)
 expect_error("changing a setting on resume" "cannot be changed on --resume")
 
@@ -233,6 +233,33 @@ file(READ ${WORK}/extended/metrics.jsonl extended_metrics)
 string(FIND "${extended_metrics}" "${first_metrics}" at)
 if(NOT at EQUAL 0)
   message(FATAL_ERROR "extending a run changed its first rows")
+endif()
+
+# A checkpoint fingerprinted by another edac build (another fingerprint, the same saved config)
+# resumes, with a note, and continues exactly as the extension above.
+file(COPY ${WORK}/run/ DESTINATION ${WORK}/other_build)
+execute_process(COMMAND /usr/bin/python3 -c [=[
+import re, struct, sys
+path = sys.argv[1]
+data = open(path, 'rb').read()
+n = struct.unpack('<Q', data[:8])[0]
+header = data[8:8 + n].decode()
+changed = re.sub(r'"config_fingerprint":"[0-9a-f]{16}"', '"config_fingerprint":"0123456789abcdef"', header)
+assert changed != header
+open(path, 'wb').write(data[:8] + changed.encode() + data[8 + n:])
+]=] ${WORK}/other_build/checkpoints/step_000000120.safetensors RESULT_VARIABLE rewrite_rc)
+if(NOT rewrite_rc EQUAL 0)
+  message(FATAL_ERROR "could not rewrite the checkpoint's fingerprint")
+endif()
+edac(train --resume ${WORK}/other_build --num_epochs 6 --json)
+expect_ok("resume a checkpoint fingerprinted by another build")
+string(FIND "${err}" "fingerprinted by another edac build" at)
+if(at EQUAL -1)
+  message(FATAL_ERROR "resuming across builds gave no note:\n${err}")
+endif()
+file(READ ${WORK}/other_build/metrics.jsonl other_build_metrics)
+if(NOT other_build_metrics STREQUAL extended_metrics)
+  message(FATAL_ERROR "resuming across builds differs from resuming in the same build")
 endif()
 
 # Every learner runs through the same command, CQL and BC with normalised observations.

@@ -266,13 +266,37 @@ void save_checkpoint(const std::string& path, algo::Learner& learner, const RunS
   write_safetensors(path, f);
 }
 
+// Checks that a checkpoint was written by the run's config. The fingerprint decides when it
+// matches; when not, the config saved in the checkpoint is compared key by key, since another
+// edac build may fingerprint the same config differently. Returns a note for that case.
+std::string check_checkpoint_config(const CheckedStateFile& f, const std::string& path, const TrainConfig& c) {
+  if (f.meta("config_fingerprint") == config_fingerprint(c)) return {};
+  TrainConfig written;
+  std::vector<std::string> notes;
+  try {
+    apply_yaml(written, f.meta("config"), path + " (its saved config)", notes);
+  } catch (const Error& e) {
+    throw Error(std::string(e.what()) + "; resume it with the edac that wrote it (version " + f.meta("edac_version") +
+                ")");
+  }
+  const std::vector<std::string> differences = config_differences(written, c);
+  if (!differences.empty()) {
+    std::string listed;
+    for (const auto& d : differences) listed += (listed.empty() ? "" : ", ") + d;
+    throw Error(path + ": written by a different config than the run's config.yaml (checkpoint vs config.yaml: " +
+                listed + "); was config.yaml edited?");
+  }
+  return "note: " + path + " was fingerprinted by another edac build (version " + f.meta("edac_version") +
+         "); its saved config equals config.yaml, so the run continues (bit-identical only if the learners' code is "
+         "the same)";
+}
+
 // Reads and checks a checkpoint: format, checksum, fingerprints. Fills the learner and state.
-void load_checkpoint(const std::string& path, algo::Learner& learner, RunState& s, const TrainConfig& c,
-                     const PreparedData& data) {
+// Returns a note for the user, or empty.
+std::string load_checkpoint(const std::string& path, algo::Learner& learner, RunState& s, const TrainConfig& c,
+                            const PreparedData& data) {
   CheckedStateFile f(path, kCheckpointFormat, "checkpoint");
-  if (f.meta("config_fingerprint") != config_fingerprint(c))
-    throw Error(path + ": written by a different config than the run's config.yaml (fingerprint " +
-                f.meta("config_fingerprint") + " vs " + config_fingerprint(c) + "); was config.yaml edited?");
+  const std::string note = check_checkpoint_config(f, path, c);
   if (f.meta("dataset_fingerprint") != data.fingerprint)
     throw Error(path + ": trained on a different dataset (fingerprint " + f.meta("dataset_fingerprint") + ", " +
                 data.path + " gives " + data.fingerprint + ")");
@@ -302,6 +326,7 @@ void load_checkpoint(const std::string& path, algo::Learner& learner, RunState& 
   s.events_bytes = f.integer("run.events_bytes");
   s.wall_s = f.bits("run.wall_s");
   if (learner.step() != f.integer("run.updates")) throw Error(path + ": update counters disagree");
+  return note;
 }
 
 std::vector<std::pair<long long, std::string>> step_checkpoints(const std::string& run_dir) {
@@ -441,12 +466,13 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   s.sampling_rng = Rng(static_cast<std::uint64_t>(c.train_seed), "sampling");
   const fs::path dir(run_dir);
   fs::create_directories(dir / "checkpoints");
+  std::string resume_note;
   if (resuming) {
     remove_temporary_files((dir / "checkpoints").string());
     const auto checkpoints = step_checkpoints(run_dir);
     if (checkpoints.empty())
       throw Error(run_dir + ": no checkpoint to resume from (start a new run with --overwrite)");
-    load_checkpoint(checkpoints.back().second, *learner, s, c, data);
+    resume_note = load_checkpoint(checkpoints.back().second, *learner, s, c, data);
     // Only now that the checkpoint is known good may the run's files change.
     if (rewrite_config) write_file_atomically((dir / "config.yaml").string(), to_yaml(c));
   }
@@ -467,6 +493,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
                 run_dir);
   if (resuming)
     progress.line("resumed at update " + std::to_string(learner->step()) + " (epoch " + std::to_string(s.epoch) + ")");
+  if (!resume_note.empty() && hooks.message) hooks.message(resume_note);  // shown even with progress none
 
   data::SampledBatch batch;
   const auto run_start = std::chrono::steady_clock::now();

@@ -320,24 +320,17 @@ void apply_key(TrainConfig& c, std::string key, const std::string& text, bool is
 void resolve_steps(TrainConfig& c, const StepKeys& steps, const std::string& where) {
   const long long per_epoch = c.num_updates_on_epoch;
   if (per_epoch < 1) return;  // validate() reports it
-  if (steps.max_timesteps) {
-    if (*steps.max_timesteps % per_epoch != 0)
-      throw Error(where + ": max_timesteps (" + std::to_string(*steps.max_timesteps) +
-                  ") must be a multiple of num_updates_on_epoch (" + std::to_string(per_epoch) + ")");
-    if (*steps.max_timesteps / per_epoch > 1000000000)
-      throw Error(where + ": max_timesteps (" + std::to_string(*steps.max_timesteps) + ") is more than 1e9 epochs of " +
+  auto epochs = [&](const char* key, long long updates) {
+    if (updates % per_epoch != 0)
+      throw Error(where + ": " + key + " (" + std::to_string(updates) + ") must be a multiple of num_updates_on_epoch (" +
+                  std::to_string(per_epoch) + ")");
+    if (updates / per_epoch > 1000000000)
+      throw Error(where + ": " + key + " (" + std::to_string(updates) + ") is more than 1e9 epochs of " +
                   std::to_string(per_epoch) + " updates");
-    c.num_epochs = static_cast<int>(*steps.max_timesteps / per_epoch);
-  }
-  if (steps.eval_freq) {
-    if (*steps.eval_freq % per_epoch != 0)
-      throw Error(where + ": eval_freq (" + std::to_string(*steps.eval_freq) +
-                  ") must be a multiple of num_updates_on_epoch (" + std::to_string(per_epoch) + ")");
-    if (*steps.eval_freq / per_epoch > 1000000000)
-      throw Error(where + ": eval_freq (" + std::to_string(*steps.eval_freq) + ") is more than 1e9 epochs of " +
-                  std::to_string(per_epoch) + " updates");
-    c.eval_every = static_cast<int>(*steps.eval_freq / per_epoch);
-  }
+    return static_cast<int>(updates / per_epoch);
+  };
+  if (steps.max_timesteps) c.num_epochs = epochs("max_timesteps", *steps.max_timesteps);
+  if (steps.eval_freq) c.eval_every = epochs("eval_freq", *steps.eval_freq);
 }
 
 std::string at(const std::string& source, const YAML::Mark& mark) {
@@ -545,19 +538,36 @@ std::string to_yaml(const TrainConfig& c) {
   return os.str();
 }
 
+namespace {
+// Keys that do not change results: how fast, where, how long (num_epochs extends a run) and
+// which copy of the dataset (the dataset's own fingerprint covers its contents).
+bool changes_results(const std::string& name) {
+  return name != "threads" && name != "eval_envs" && name != "progress" && name != "run_dir" && name != "num_epochs" &&
+         name != "dataset" && name != "data_dir" && name != "keep_checkpoints";
+}
+}  // namespace
+
 std::string config_fingerprint(const TrainConfig& c) {
   // FNV-1a over the keys that change results.
   std::uint64_t h = 1469598103934665603ULL;
   for (const auto& o : options()) {
     const std::string name = o.name;
-    if (name == "threads" || name == "eval_envs" || name == "progress" || name == "run_dir" || name == "num_epochs" ||
-        name == "dataset" || name == "data_dir" || name == "keep_checkpoints")
-      continue;
+    if (!changes_results(name)) continue;
     for (char ch : name + "=" + value_text(c, o.field) + ";") h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ULL;
   }
   std::ostringstream os;
   os << std::hex << std::setw(16) << std::setfill('0') << h;
   return os.str();
+}
+
+std::vector<std::string> config_differences(const TrainConfig& a, const TrainConfig& b) {
+  std::vector<std::string> out;
+  for (const auto& o : options()) {
+    if (!changes_results(o.name)) continue;
+    const std::string va = value_text(a, o.field), vb = value_text(b, o.field);
+    if (va != vb) out.push_back(std::string(o.name) + " " + (va.empty() ? "empty" : va) + " vs " + (vb.empty() ? "empty" : vb));
+  }
+  return out;
 }
 
 std::string options_help() {

@@ -119,6 +119,8 @@ std::string to_yaml(const TrainConfig& config);
 
 // A fingerprint of everything that changes results (not threads, progress or run_dir).
 std::string config_fingerprint(const TrainConfig& config);
+// The keys that change results and differ, as "eta 1.0 vs 2.0" (a's value first).
+std::vector<std::string> config_differences(const TrainConfig& a, const TrainConfig& b);
 
 // `edac train --help`'s list of options.
 std::string options_help();
