@@ -167,6 +167,8 @@ expect_error("range, named by its flag" "--batch_size: batch_size = 0 must be in
 file(WRITE ${WORK}/range.yaml "algorithm: edac\neta: -2\n")
 edac(train --config ${WORK}/range.yaml --run_dir ${WORK}/bad)
 expect_error("range, named by its line" "range.yaml:2:6: eta = -2.0 must be")
+edac(train ${small} --num_critics 10000 --hidden_dim 4096 --run_dir ${WORK}/bad)
+expect_error("a config no machine holds" "num_critics 10000, hidden_dim 4096 and batch_size 256 needs about")
 edac(train ${small} --batch_size 5000 --run_dir ${WORK}/bad)
 expect_error("batch larger than the dataset" "fewer than batch_size 5000")
 edac(train ${small} --dataset ${WORK}/hopper.hdf5 --run_dir ${WORK}/bad)

@@ -611,6 +611,9 @@ int main(int argc, char** argv) {
   } catch (const edac::Error& e) {
     std::cerr << "edac: error: " << e.what() << "\n";
     return 1;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "edac: error: out of memory (a smaller ensemble, network, batch or dataset needs less)\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "edac: error: " << e.what() << "\n";
     return 1;

@@ -142,6 +142,55 @@ PreparedData prepare_data(const TrainConfig& c, const env::EnvSpec& spec) {
 
 std::vector<int> hidden_layers(int width, int layers) { return std::vector<int>(layers, width); }
 
+// The memory a learner of this config takes, estimated before it is built, so that a config
+// no machine can hold is refused with its size rather than failing in an allocation (or being
+// killed by the kernel) after the run directory is made. The factors are measured with
+// `edac bench update` (peak RSS for N = 10..200, hidden 256..1024, batch 256..2048): about six
+// copies of the parameters (weights, targets, gradients, two Adam moments, scratch) and three
+// activation buffers per member and batch row; the estimate runs 5-15 % over.
+double estimated_learner_bytes(const TrainConfig& c, const env::EnvSpec& spec) {
+  auto mlp_params = [](double in, double width, double layers, double out) {
+    return (in + 1) * width + (layers - 1) * (width + 1) * width + (width + 1) * out;
+  };
+  auto network_bytes = [&](double members, double params, double rows, double layers) {
+    return 4.0 * members * (6.0 * params + 3.0 * rows * layers * c.hidden_dim);
+  };
+  const double B = c.batch_size, width = c.hidden_dim;
+  double bytes = network_bytes(1, mlp_params(spec.obs_dim, width, c.num_hidden_layers, 2.0 * spec.act_dim), B,
+                               c.num_hidden_layers);
+  const double critic_in = spec.obs_dim + spec.act_dim;
+  if (c.algorithm == "edac" || c.algorithm == "sac-n")
+    bytes += network_bytes(c.num_critics, mlp_params(critic_in, width, c.num_hidden_layers, 1), B, c.num_hidden_layers);
+  else if (c.algorithm == "cql")  // two critics, on the data and 3 × cql_n_actions sampled actions a row
+    bytes += network_bytes(2, mlp_params(critic_in, width, c.q_n_hidden_layers, 1), B * (1 + 3.0 * c.cql_n_actions),
+                           c.q_n_hidden_layers);
+  return bytes;
+}
+
+// Physical memory, or the cgroup's limit when lower (a container, a cluster job).
+double available_memory_bytes() {
+  double bytes = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  std::ifstream limit("/sys/fs/cgroup/memory.max");
+  double cgroup = 0;
+  if (limit >> cgroup && cgroup > 0) bytes = std::min(bytes, cgroup);  // "max" (no limit) does not parse
+  return bytes;
+}
+
+std::string format_gib(double bytes) {
+  char text[64];
+  std::snprintf(text, sizeof text, "%.1f GiB", bytes / (1024.0 * 1024.0 * 1024.0));
+  return text;
+}
+
+void check_memory(const TrainConfig& c, const env::EnvSpec& spec) {
+  const double needed = estimated_learner_bytes(c, spec), available = available_memory_bytes();
+  if (needed > available)
+    throw Error("config: " + c.algorithm + " with num_critics " + std::to_string(c.num_critics) + ", hidden_dim " +
+                std::to_string(c.hidden_dim) + " and batch_size " + std::to_string(c.batch_size) + " needs about " +
+                format_gib(needed) + " of memory; this machine has " + format_gib(available) +
+                " (lower num_critics, hidden_dim or batch_size)");
+}
+
 std::unique_ptr<algo::Learner> make_learner(const TrainConfig& c, const env::EnvSpec& spec, ThreadPool& pool) {
   const auto seed = static_cast<std::uint64_t>(c.train_seed);
   if (c.algorithm == "edac" || c.algorithm == "sac-n") {
@@ -703,6 +752,7 @@ TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& h
   validate(c);
   resolve_defaults(c);
   // Everything that can fail on the input fails here, before the run directory is touched.
+  check_memory(c, env::env_spec(c.env_name));
   PreparedData data = prepare_data(c, env::env_spec(c.env_name));
   if (c.run_dir.empty()) c.run_dir = default_run_dir(c);
   const std::string run_dir = c.run_dir;
@@ -746,6 +796,7 @@ TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::
   validate(c, origins);
   if (config_fingerprint(c) != fingerprint) throw Error("internal: resume overrides changed the fingerprint");
   c.run_dir = run_dir;
+  check_memory(c, env::env_spec(c.env_name));
   return run_loop(c, prepare_data(c, env::env_spec(c.env_name)), run_dir, true, config_changed, hooks);
 }
 
