@@ -147,7 +147,7 @@ std::vector<int> hidden_layers(int width, int layers) { return std::vector<int>(
 // killed by the kernel) after the run directory is made. The factors are measured with
 // `edac bench update` (peak RSS for N = 10..200, hidden 256..1024, batch 256..2048): about six
 // copies of the parameters (weights, targets, gradients, two Adam moments, scratch) and three
-// activation buffers per member and batch row; the estimate runs 5-15 % over.
+// activation buffers per member and batch row; the estimate runs 5-20 % over the measured peak.
 double estimated_learner_bytes(const TrainConfig& c, const env::EnvSpec& spec) {
   auto mlp_params = [](double in, double width, double layers, double out) {
     return (in + 1) * width + (layers - 1) * (width + 1) * width + (width + 1) * out;
