@@ -93,6 +93,7 @@ add_library(edac_engine STATIC
   src/env/evaluate.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/env_models.cpp
   src/run/safetensors.cpp
+  src/run/run_lock.cpp
   src/run/state_io.cpp
   src/run/train_config.cpp
   src/run/train.cpp

@@ -1,9 +1,11 @@
 // The training side below the command line: configs (YAML, CORL keys, overrides, presets,
-// errors), the BC and CQL learners, observation-normalisation folding, orthogonal init and
+// errors), the run-directory lock, the BC and CQL learners, observation-normalisation folding, orthogonal init and
 // the TensorBoard record checksum.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 
@@ -15,6 +17,7 @@
 #include "nn/actor.h"
 #include "nn/critic_ensemble.h"
 #include "nn/gemm.h"
+#include "run/run_lock.h"
 #include "run/tensorboard.h"
 #include "run/train_config.h"
 
@@ -172,6 +175,20 @@ TEST(TrainConfig, ValidationNamesTheKey) {
   run::resolve_defaults(edac);
   EXPECT_EQ(edac.eta, 1.0);
   EXPECT_EQ(invalid([](TrainConfig&) {}), "");
+}
+
+TEST(RunDirectoryLock, OneHolderAtATimeAndReleasedWhenDropped) {
+  const std::string dir = ::testing::TempDir() + "/edac_lock_test";
+  std::filesystem::create_directories(dir);
+  {
+    const run::RunDirectoryLock first(dir);
+    const std::string refused = error_of([&] { run::RunDirectoryLock second(dir); });
+    EXPECT_NE(refused.find(dir + " is in use by another edac process (pid " + std::to_string(::getpid()) + ")"),
+              std::string::npos)
+        << refused;
+  }
+  EXPECT_EQ(error_of([&] { run::RunDirectoryLock again(dir); }), "");
+  std::filesystem::remove_all(dir);
 }
 
 TEST(TrainConfig, ValidationPointsAtWhereTheValueWasSet) {

@@ -19,6 +19,21 @@ def fail(message):
     sys.exit(1)
 
 
+def check_second_process_refused(edac, run, pid):
+    """While a run goes, a resume or an --overwrite of its directory is refused, and nothing of it removed."""
+    before = sorted(os.listdir(os.path.join(run, "checkpoints")))
+    for command in ([edac, "train", "--resume", run],
+                    [edac, "train", "--preset", "bc/hopper-medium", "--dataset", os.path.join(os.path.dirname(run),
+                     "hopper.hdf5"), "--run_dir", run, "--overwrite"]):
+        second = subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=60)
+        expected = f"is in use by another edac process (pid {pid})"
+        if second.returncode != 1 or expected not in second.stderr:
+            fail(f"{command[2]} beside a running run gave exit {second.returncode}:\n{second.stderr}")
+    if not os.path.exists(os.path.join(run, "config.yaml")) or not before:
+        fail("a refused second process removed the run's files")
+    print(f"a second edac on the running run's directory was refused (pid {pid} named)")
+
+
 def main():
     edac, repo, work = sys.argv[1], sys.argv[2], sys.argv[3]
     shutil.rmtree(work, ignore_errors=True)
@@ -39,6 +54,8 @@ def main():
             [edac, "train", "--resume", run, "--threads", threads]
         proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         time.sleep(seconds)
+        if i == 3:
+            check_second_process_refused(edac, run, proc.pid)
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=300)
         if proc.returncode != 128 + sig:

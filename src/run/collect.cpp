@@ -16,6 +16,7 @@
 #include "nn/gemm.h"
 #include "run/evaluation.h"
 #include "run/policy_io.h"
+#include "run/run_lock.h"
 #include "run/safetensors.h"
 #include "run/state_io.h"
 
@@ -391,6 +392,7 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const std::functi
   const env::EnvSpec spec = env::env_spec(o.env);
   const fs::path dir(o.out_dir);
   prepare_output(dir, true, o.overwrite);
+  const RunDirectoryLock lock(dir.string());
   if (o.overwrite) fs::remove(dir / kStateFile);
   fs::create_directories(dir / "policies");
   const double medium_return = o.medium_return.value_or(spec.ref_max_score / 3.0);
@@ -414,6 +416,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   if (!fs::exists(path))
     throw Error(run_dir + ": no " + kStateFile +
                 " to resume from (not an edac collect train directory, or stopped before its first state was saved)");
+  const RunDirectoryLock lock(run_dir);
   CheckedStateFile f(path, kCollectStateFormat, "collect state");
 
   CollectTrainOptions o;

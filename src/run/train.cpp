@@ -24,6 +24,7 @@
 #include "nn/gemm.h"
 #include "run/evaluation.h"
 #include "run/policy_io.h"
+#include "run/run_lock.h"
 #include "run/safetensors.h"
 #include "run/state_io.h"
 #include "run/tensorboard.h"
@@ -757,18 +758,22 @@ TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& h
   if (c.run_dir.empty()) c.run_dir = default_run_dir(c);
   const std::string run_dir = c.run_dir;
   std::error_code ec;
-  if (fs::exists(run_dir, ec)) {
+  const bool existed = fs::exists(run_dir, ec);
+  if (existed) {
     if (!overwrite)
       throw Error("run directory '" + run_dir + "' already exists; use --resume " + run_dir +
                   " to continue it, --overwrite to replace it, or --run_dir to choose another");
     if (!fs::is_directory(run_dir, ec)) throw Error("'" + run_dir + "' exists and is not a directory");
+  }
+  fs::create_directories(run_dir, ec);
+  if (ec) throw Error("cannot create run directory '" + run_dir + "': " + ec.message());
+  const RunDirectoryLock lock(run_dir);  // before --overwrite removes anything a running run writes
+  if (existed) {
     // Only what a run writes is removed: anything else in the folder stays.
     for (const char* name : {"config.yaml", "metrics.jsonl", "metrics.csv", "timing.jsonl", kEventsFile, "summary.json"})
       fs::remove(fs::path(run_dir) / name, ec);
     fs::remove_all(fs::path(run_dir) / "checkpoints", ec);
   }
-  fs::create_directories(run_dir, ec);
-  if (ec) throw Error("cannot create run directory '" + run_dir + "': " + ec.message());
   write_file_atomically((fs::path(run_dir) / "config.yaml").string(), to_yaml(c));
   return run_loop(c, std::move(data), run_dir, false, false, hooks);
 }
@@ -778,6 +783,7 @@ TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::
   const std::string config_path = (fs::path(run_dir) / "config.yaml").string();
   std::error_code ec;
   if (!fs::exists(config_path, ec)) throw Error(run_dir + ": not a run directory (no config.yaml)");
+  const RunDirectoryLock lock(run_dir);
   TrainConfig c;
   std::vector<std::string> notes;
   ConfigOrigins origins;

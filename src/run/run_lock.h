@@ -1,0 +1,24 @@
+// One edac process per run directory. Two runs writing the same directory (a resume started
+// while the run still goes, a cluster job requeued beside its first attempt) would interleave
+// their metrics and checkpoints and delete each other's temporary files; the second one is
+// refused instead, naming the first one's pid.
+#pragma once
+#include <string>
+
+namespace edac::run {
+
+// An exclusive flock on DIR/.lock, held until destruction. The kernel drops it when the process
+// ends, however it ends, so a killed run never leaves its directory locked. Throws edac::Error
+// when another process holds it. DIR must exist.
+class RunDirectoryLock {
+ public:
+  explicit RunDirectoryLock(const std::string& dir);
+  ~RunDirectoryLock();
+  RunDirectoryLock(const RunDirectoryLock&) = delete;
+  RunDirectoryLock& operator=(const RunDirectoryLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
+}  // namespace edac::run
