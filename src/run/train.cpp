@@ -22,6 +22,7 @@
 #include "data/minari.h"
 #include "env/environment.h"
 #include "nn/gemm.h"
+#include "run/collect.h"
 #include "run/evaluation.h"
 #include "run/policy_io.h"
 #include "run/run_lock.h"
@@ -735,6 +736,16 @@ std::string resolve_dataset_path(const TrainConfig& c) {
       if (fs::exists(p, ec)) return p.string();
       searched += "\n  " + p.string();
     }
+  const auto& kinds = dataset_kinds();
+  if (std::find(kinds.begin(), kinds.end(), n.kind) == kinds.end()) {
+    // A typo: no collect command makes this kind, so say which kinds exist.
+    std::string listed;
+    for (const auto& k : kinds) listed += (listed.empty() ? "" : ", ") + k;
+    const std::string near = nearest(n.kind, kinds);
+    throw Error("no dataset for " + c.env_name + "; looked for:" + searched + "\n'" + n.kind +
+                "' is not a D4RL dataset kind" + (near.empty() ? "" : "; did you mean '" + near + "'?") + " (kinds: " +
+                listed + ")");
+  }
   const std::string out_dir = c.data_dir.empty() ? "~/.edac/datasets" : c.data_dir;
   throw Error("no dataset for " + c.env_name + "; looked for:" + searched + "\nmake it with: edac collect dataset " +
               n.env + " " + n.kind + " --out " + out_dir + "/" + n.env + "-" + n.kind + ".hdf5" +
