@@ -55,7 +55,8 @@ TEST(Safetensors, RoundTripAndCleanErrorsOnDamage) {
     run::read_safetensors(path);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("malformed safetensors header"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("malformed safetensors header: parse error"), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).find("json.exception"), std::string::npos) << e.what();  // the library's tag
   }
 }
 

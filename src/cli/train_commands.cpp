@@ -117,7 +117,8 @@ int run_act() {
       nlohmann::json in = nlohmann::json::parse(line);
       if (in.is_object() && in.contains("observation")) in = in["observation"];
       if (!in.is_array() || static_cast<int>(in.size()) != actor.obs_dim)
-        throw Error("expected an array of " + std::to_string(actor.obs_dim) + " numbers");
+        throw Error("expected an array of " + std::to_string(actor.obs_dim) + " numbers, got " +
+                    (in.is_array() ? "an array of " + std::to_string(in.size()) : std::string("a ") + in.type_name()));
       for (int i = 0; i < actor.obs_dim; ++i) {
         if (!in[i].is_number()) throw Error("observation[" + std::to_string(i) + "] is not a number");
         const double v = in[i].get<double>();
@@ -126,6 +127,8 @@ int run_act() {
       }
       nn::actor_deterministic(actor, 1, obs.data(), ws, action.data());
       out = nlohmann::json(action);
+    } catch (const nlohmann::json::exception& e) {
+      out = {{"error", "line " + std::to_string(line_number) + ": not valid JSON: " + untagged_message(e)}};
     } catch (const std::exception& e) {
       out = {{"error", "line " + std::to_string(line_number) + ": " + e.what()}};
     }

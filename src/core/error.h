@@ -24,6 +24,14 @@ class NonFiniteError : public Error {
   std::string quantity_;
 };
 
+// e.what() without a library's leading "[tag] " (nlohmann's "[json.exception.parse_error.101] "),
+// for messages a user reads.
+inline std::string untagged_message(const std::exception& e) {
+  const std::string what = e.what();
+  const auto tag_end = what.find("] ");
+  return what.rfind('[', 0) == 0 && tag_end != std::string::npos ? what.substr(tag_end + 2) : what;
+}
+
 // Throws Error(message) when `condition` is false. For checks at API boundaries.
 inline void require(bool condition, const std::string& message) {
   if (!condition) throw Error(message);

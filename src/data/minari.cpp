@@ -104,7 +104,7 @@ D4rlDataset read_minari(const std::string& path) {
       for (const char* key : {"dataset_id", "algorithm_name", "minari_version", "total_episodes", "total_steps"})
         if (meta.contains(key)) d.metadata[key] = meta[key].is_string() ? meta[key].get<std::string>() : meta[key].dump();
     } catch (const std::exception& e) {
-      throw Error(meta_path.string() + ": malformed metadata.json: " + e.what());
+      throw Error(meta_path.string() + ": malformed metadata.json: " + untagged_message(e));
     }
     if (d.metadata.count("dataset_id")) {
       // mujoco/hopper/medium-v0 → env hopper, kind medium

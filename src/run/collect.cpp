@@ -370,7 +370,7 @@ nlohmann::json read_summary(const fs::path& run) {
   try {
     return nlohmann::json::parse(in);
   } catch (const nlohmann::json::exception& e) {
-    throw Error(path.string() + ": malformed: " + e.what());
+    throw Error(path.string() + ": malformed: " + untagged_message(e));
   }
 }
 

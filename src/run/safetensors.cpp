@@ -88,7 +88,7 @@ TensorFile read_safetensors(const std::string& path) {
   try {
     header = nlohmann::json::parse(bytes.substr(8, length));
   } catch (const std::exception& e) {
-    throw Error(path + ": malformed safetensors header: " + e.what());
+    throw Error(path + ": malformed safetensors header: " + untagged_message(e));
   }
   if (!header.is_object()) throw Error(path + ": malformed safetensors header (not an object)");
   const std::size_t data_start = 8 + length, data_size = bytes.size() - data_start;
