@@ -2,6 +2,7 @@
 #include <algorithm>
 
 #include "core/error.h"
+#include "core/text.h"
 #include "env/envs.h"
 
 namespace edac::env {
@@ -14,9 +15,7 @@ const std::vector<std::string>& env_names() {
 std::string resolve_env_name(const std::string& name) {
   for (const auto& known : env_names())
     if (name == known || name.rfind(known + "-", 0) == 0) return known;
-  std::string list;
-  for (const auto& known : env_names()) list += (list.empty() ? "" : ", ") + known;
-  throw Error("unknown environment '" + name + "'; known: " + list +
+  throw Error("unknown environment '" + name + "'; known: " + join(env_names()) +
               " (D4RL ids such as hopper-medium-v2 are accepted too)");
 }
 

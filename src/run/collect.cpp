@@ -8,6 +8,7 @@
 
 #include "algo/sac_n.h"
 #include "core/error.h"
+#include "core/text.h"
 #include "core/thread_pool.h"
 #include "data/d4rl.h"
 #include "data/transitions.h"
@@ -541,9 +542,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
 CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
   const std::string env_name = env::resolve_env_name(o.env);
   if (std::find(dataset_kinds().begin(), dataset_kinds().end(), o.kind) == dataset_kinds().end()) {
-    std::string list;
-    for (const auto& k : dataset_kinds()) list += (list.empty() ? "" : ", ") + k;
-    throw Error("unknown dataset kind '" + o.kind + "'; valid: " + list);
+    throw Error("unknown dataset kind '" + o.kind + "'; valid: " + join(dataset_kinds()));
   }
   require(o.size >= 2, "--size must be at least 2");
   require(!o.out.empty(), "--out is required");

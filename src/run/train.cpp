@@ -17,6 +17,7 @@
 #include "algo/cql.h"
 #include "algo/sac_n.h"
 #include "core/error.h"
+#include "core/text.h"
 #include "core/thread_pool.h"
 #include "data/d4rl.h"
 #include "data/minari.h"
@@ -331,12 +332,9 @@ std::string check_checkpoint_config(const CheckedStateFile& f, const std::string
                 ")");
   }
   const std::vector<std::string> differences = config_differences(written, c);
-  if (!differences.empty()) {
-    std::string listed;
-    for (const auto& d : differences) listed += (listed.empty() ? "" : ", ") + d;
+  if (!differences.empty())
     throw Error(path + ": written by a different config than the run's config.yaml (checkpoint vs config.yaml: " +
-                listed + "); was config.yaml edited?");
-  }
+                join(differences) + "); was config.yaml edited?");
   return "note: " + path + " was fingerprinted by another edac build (version " + f.meta("edac_version") +
          "); its saved config equals config.yaml, so the run continues (bit-identical only if the learners' code is "
          "the same)";
@@ -739,12 +737,10 @@ std::string resolve_dataset_path(const TrainConfig& c) {
   const auto& kinds = dataset_kinds();
   if (std::find(kinds.begin(), kinds.end(), n.kind) == kinds.end()) {
     // A typo: no collect command makes this kind, so say which kinds exist.
-    std::string listed;
-    for (const auto& k : kinds) listed += (listed.empty() ? "" : ", ") + k;
     const std::string near = nearest(n.kind, kinds);
     throw Error("no dataset for " + c.env_name + "; looked for:" + searched + "\n'" + n.kind +
                 "' is not a D4RL dataset kind" + (near.empty() ? "" : "; did you mean '" + near + "'?") + " (kinds: " +
-                listed + ")");
+                join(kinds) + ")");
   }
   const std::string out_dir = c.data_dir.empty() ? "~/.edac/datasets" : c.data_dir;
   throw Error("no dataset for " + c.env_name + "; looked for:" + searched + "\nmake it with: edac collect dataset " +
