@@ -64,7 +64,7 @@ foreach(preset_file ${EDAC_PRESET_FILES})
   string(APPEND EDAC_PRESET_ENTRIES "  {\"${preset_name}\", R\"edacpreset(${preset_text})edacpreset\"},\n")
 endforeach()
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${EDAC_PRESET_FILES})
-configure_file(src/run/presets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/presets.cpp @ONLY)
+configure_file(src/train/presets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/presets.cpp @ONLY)
 
 find_package(yaml-cpp REQUIRED)    # Debian's libyaml-cpp-dev 0.7
 
@@ -92,17 +92,17 @@ add_library(edac_engine STATIC
   src/env/registry.cpp
   src/env/evaluate.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/env_models.cpp
-  src/run/safetensors.cpp
-  src/run/run_lock.cpp
-  src/run/state_io.cpp
-  src/run/train_config.cpp
-  src/run/train.cpp
-  src/run/tensorboard.cpp
+  src/io/safetensors.cpp
+  src/io/run_lock.cpp
+  src/io/state_file.cpp
+  src/train/config.cpp
+  src/train/train.cpp
+  src/io/tensorboard.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/presets.cpp
-  src/run/policy_io.cpp
-  src/run/collect.cpp
-  src/run/policy_api.cpp
-  src/run/evaluation.cpp
+  src/policy/actor_file.cpp
+  src/collect/collect.cpp
+  src/policy/policy.cpp
+  src/eval/actor_policy.cpp
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp

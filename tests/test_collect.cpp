@@ -11,9 +11,9 @@
 #include "data/transitions.h"
 #include "env/environment.h"
 #include "nn/actor.h"
-#include "run/collect.h"
-#include "run/policy_io.h"
-#include "run/safetensors.h"
+#include "collect/collect.h"
+#include "policy/actor_file.h"
+#include "io/safetensors.h"
 
 namespace edac {
 namespace {
@@ -29,17 +29,17 @@ fs::path fresh_dir(const std::string& name) {
 
 TEST(Safetensors, RoundTripAndCleanErrorsOnDamage) {
   const auto path = (fresh_dir("st") += ".safetensors").string();
-  run::TensorFile f;
+  io::TensorFile f;
   f.metadata["note"] = "hello";
   f.tensors["a"] = {{2, 3}, {1, 2, 3, 4, 5, 6}};
   f.tensors["b.c"] = {{1}, {-7.5f}};
-  run::write_safetensors(path, f);
+  io::write_safetensors(path, f);
   // Header: 8-byte little-endian length, then JSON, data 8-byte aligned.
   std::ifstream in(path, std::ios::binary);
   unsigned char len[8];
   in.read(reinterpret_cast<char*>(len), 8);
   EXPECT_EQ((8 + len[0]) % 8, 0);
-  const auto back = run::read_safetensors(path);
+  const auto back = io::read_safetensors(path);
   EXPECT_EQ(back.metadata.at("note"), "hello");
   EXPECT_EQ(back.tensors.at("a").shape, (std::vector<std::int64_t>{2, 3}));
   EXPECT_EQ(back.tensors.at("a").values, f.tensors["a"].values);
@@ -47,12 +47,12 @@ TEST(Safetensors, RoundTripAndCleanErrorsOnDamage) {
 
   const auto size = fs::file_size(path);
   fs::resize_file(path, size - 3);
-  EXPECT_THROW(run::read_safetensors(path), Error);
+  EXPECT_THROW(io::read_safetensors(path), Error);
   fs::resize_file(path, 5);
-  EXPECT_THROW(run::read_safetensors(path), Error);
+  EXPECT_THROW(io::read_safetensors(path), Error);
   std::ofstream(path, std::ios::binary) << std::string("\x10\0\0\0\0\0\0\0{not json at all", 24);
   try {
-    run::read_safetensors(path);
+    io::read_safetensors(path);
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("malformed safetensors header: parse error"), std::string::npos) << e.what();
@@ -66,13 +66,13 @@ TEST(PolicyIo, ActorRoundTripsWithNamedTensors) {
   nn::init_actor_official(actor, rng);
   for (auto& p : actor.params) p += float(rng.uniform(-0.1, 0.1));
   const auto path = (fresh_dir("actor") += ".safetensors").string();
-  run::save_actor(path, actor, {{"env", "hopper"}});
+  policy::save_actor(path, actor, {{"env", "hopper"}});
   std::map<std::string, std::string> meta;
-  const auto back = run::load_actor(path, &meta);
+  const auto back = policy::load_actor(path, &meta);
   EXPECT_EQ(back.params, actor.params);
   EXPECT_EQ(meta.at("env"), "hopper");
   EXPECT_EQ(meta.at("hidden"), "16,8");
-  const auto file = run::read_safetensors(path);
+  const auto file = io::read_safetensors(path);
   EXPECT_EQ(file.tensors.at("actor.hidden.0.weight").shape, (std::vector<std::int64_t>{11, 16}));
   EXPECT_EQ(file.tensors.at("actor.mean.weight").shape, (std::vector<std::int64_t>{8, 3}));
   EXPECT_EQ(file.tensors.at("actor.log_std.bias").shape, (std::vector<std::int64_t>{3}));
@@ -84,9 +84,9 @@ TEST(PolicyIo, ActorRoundTripsWithNamedTensors) {
   auto broken = file;
   broken.tensors["actor.hidden.1.bias"].shape = {7};
   broken.tensors["actor.hidden.1.bias"].values.resize(7);
-  run::write_safetensors(path, broken);
+  io::write_safetensors(path, broken);
   try {
-    run::load_actor(path);
+    policy::load_actor(path);
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("'actor.hidden.1.bias' has shape (7), expected (8)"), std::string::npos)
@@ -94,8 +94,8 @@ TEST(PolicyIo, ActorRoundTripsWithNamedTensors) {
   }
 }
 
-run::CollectTrainOptions tiny_train(const fs::path& dir, int threads) {
-  run::CollectTrainOptions o;
+collect::CollectTrainOptions tiny_train(const fs::path& dir, int threads) {
+  collect::CollectTrainOptions o;
   o.env = "hopper";
   o.steps = 2500;
   o.start_steps = 500;
@@ -111,8 +111,8 @@ run::CollectTrainOptions tiny_train(const fs::path& dir, int threads) {
 
 TEST(CollectTrain, WritesPoliciesAndBufferDeterministicallyWhateverTheThreads) {
   const auto a = fresh_dir("train_a"), b = fresh_dir("train_b");
-  const auto ra = run::collect_train(tiny_train(a, 1));
-  const auto rb = run::collect_train(tiny_train(b, 2));
+  const auto ra = collect::collect_train(tiny_train(a, 1));
+  const auto rb = collect::collect_train(tiny_train(b, 2));
   ASSERT_EQ(ra.checkpoints.size(), 3u);  // 1000, 2000 and the last step
   EXPECT_EQ(ra.checkpoints.back().step, 2500);
   EXPECT_EQ(ra.medium_step, 1000);
@@ -124,26 +124,26 @@ TEST(CollectTrain, WritesPoliciesAndBufferDeterministicallyWhateverTheThreads) {
   EXPECT_EQ(da.rows, 2500);
   EXPECT_EQ(da.observations, db.observations);
   EXPECT_EQ(da.actions, db.actions);
-  EXPECT_EQ(run::load_actor((a / "expert.safetensors").string()).params,
-            run::load_actor((b / "expert.safetensors").string()).params);
+  EXPECT_EQ(policy::load_actor((a / "expert.safetensors").string()).params,
+            policy::load_actor((b / "expert.safetensors").string()).params);
   EXPECT_NO_THROW(data::validate(da, data::ExpectedDims{11, 3, 6, 6}));
   // Warm-up actions are uniform with log-prob −|A| ln 2; afterwards they come from the policy.
   EXPECT_FLOAT_EQ(da.action_log_probs[10], float(-3 * std::log(2.0)));
   EXPECT_NE(da.action_log_probs[2000], da.action_log_probs[10]);
   // Refuses to overwrite the run directory.
-  EXPECT_THROW(run::collect_train(tiny_train(a, 1)), Error);
+  EXPECT_THROW(collect::collect_train(tiny_train(a, 1)), Error);
 }
 
 TEST(CollectDataset, RandomFollowsD4rlsEpisodeRulesAndReplaysFromQposQvel) {
   const auto dir = fresh_dir("random");
   fs::create_directories(dir);
-  run::CollectDatasetOptions o;
+  collect::CollectDatasetOptions o;
   o.env = "halfcheetah";
   o.kind = "random";
   o.size = 2500;
   o.num_envs = 1;
   o.out = (dir / "one.hdf5").string();
-  const auto r = run::collect_dataset(o);
+  const auto r = collect::collect_dataset(o);
   EXPECT_EQ(r.rows, 2500);
   EXPECT_EQ(r.episodes, 2);
   const auto d = data::read_d4rl(o.out);
@@ -177,21 +177,21 @@ TEST(CollectDataset, RandomFollowsD4rlsEpisodeRulesAndReplaysFromQposQvel) {
   // The data does not depend on the number of envs; an existing file is not overwritten.
   o.num_envs = 3;
   o.out = (dir / "three.hdf5").string();
-  run::collect_dataset(o);
+  collect::collect_dataset(o);
   const auto d3 = data::read_d4rl(o.out);
   EXPECT_EQ(d3.observations, d.observations);
   EXPECT_EQ(d3.rewards, d.rewards);
   const auto before = fs::file_size(o.out);
-  EXPECT_THROW(run::collect_dataset(o), Error);
+  EXPECT_THROW(collect::collect_dataset(o), Error);
   EXPECT_EQ(fs::file_size(o.out), before);
 }
 
 TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   const auto run_dir = fresh_dir("kinds_run");
-  run::collect_train(tiny_train(run_dir, 2));
+  collect::collect_train(tiny_train(run_dir, 2));
   const auto dir = fresh_dir("kinds");
   fs::create_directories(dir);
-  run::CollectDatasetOptions o;
+  collect::CollectDatasetOptions o;
   o.env = "hopper";
   o.size = 1500;
   o.medium_policy = (run_dir / "medium.safetensors").string();
@@ -200,7 +200,7 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
 
   o.kind = "medium";
   o.out = (dir / "medium.hdf5").string();
-  run::collect_dataset(o);
+  collect::collect_dataset(o);
   const auto medium = data::read_d4rl(o.out);
   EXPECT_EQ(medium.rows, 1500);
   EXPECT_EQ(medium.metadata.at("policy"), "medium.safetensors");
@@ -215,17 +215,17 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
 
   o.kind = "medium-expert";
   o.out = (dir / "me.hdf5").string();
-  run::collect_dataset(o);
+  collect::collect_dataset(o);
   const auto me = data::read_d4rl(o.out);
   EXPECT_LE(me.rows, 3000);
   EXPECT_GT(me.rows, 1500);
 
   o.kind = "full-replay";
   o.out = (dir / "full.hdf5").string();
-  EXPECT_EQ(run::collect_dataset(o).rows, 2500);
+  EXPECT_EQ(collect::collect_dataset(o).rows, 2500);
   o.kind = "medium-replay";
   o.out = (dir / "mr.hdf5").string();
-  EXPECT_EQ(run::collect_dataset(o).rows, 1000);  // the buffer until the medium checkpoint
+  EXPECT_EQ(collect::collect_dataset(o).rows, 1000);  // the buffer until the medium checkpoint
 
   // A replay capacity below the steps: full-replay is the buffer at the end (its newest rows),
   // medium-replay the buffer at the medium checkpoint, and updates only saw the newest rows
@@ -233,9 +233,9 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   const auto capped_dir = fresh_dir("kinds_capped");
   auto capped_options = tiny_train(capped_dir, 2);
   capped_options.buffer_size = 800;
-  run::collect_train(capped_options);
-  EXPECT_NE(run::load_actor((capped_dir / "policies/step_00002500.safetensors").string()).params,
-            run::load_actor((run_dir / "policies/step_00002500.safetensors").string()).params);
+  collect::collect_train(capped_options);
+  EXPECT_NE(policy::load_actor((capped_dir / "policies/step_00002500.safetensors").string()).params,
+            policy::load_actor((run_dir / "policies/step_00002500.safetensors").string()).params);
   const auto capped_buffer = data::read_d4rl((capped_dir / "buffer.hdf5").string());
   const auto uncapped_buffer = data::read_d4rl((run_dir / "buffer.hdf5").string());
   ASSERT_EQ(capped_buffer.rows, 2500);
@@ -249,22 +249,22 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   o.run_dir = capped_dir.string();
   o.kind = "full-replay";
   o.out = (dir / "full_capped.hdf5").string();
-  EXPECT_EQ(run::collect_dataset(o).rows, 800);
+  EXPECT_EQ(collect::collect_dataset(o).rows, 800);
   const auto full_capped = data::read_d4rl(o.out);
   EXPECT_EQ(full_capped.rewards.front(), capped_buffer.rewards[1700]);
   EXPECT_EQ(full_capped.rewards.back(), capped_buffer.rewards[2499]);
   o.kind = "medium-replay";
   o.out = (dir / "mr_capped.hdf5").string();
-  EXPECT_EQ(run::collect_dataset(o).rows, 800);
+  EXPECT_EQ(collect::collect_dataset(o).rows, 800);
   EXPECT_EQ(data::read_d4rl(o.out).rewards.back(), capped_buffer.rewards[999]);
   o.run_dir = run_dir.string();
 
   o.kind = "expert";
   o.expert_policy.clear();
   o.out = (dir / "x.hdf5").string();
-  EXPECT_THROW(run::collect_dataset(o), Error);
+  EXPECT_THROW(collect::collect_dataset(o), Error);
   o.kind = "superb";
-  EXPECT_THROW(run::collect_dataset(o), Error);
+  EXPECT_THROW(collect::collect_dataset(o), Error);
 }
 
 }  // namespace

@@ -8,7 +8,7 @@
 
 #include "core/rng.h"
 #include "nn/actor.h"
-#include "run/policy_io.h"
+#include "policy/actor_file.h"
 
 namespace edac {
 namespace {
@@ -19,7 +19,7 @@ std::string saved_actor(nn::TanhGaussianActor<float>& actor) {
   for (auto& p : actor.params) p += float(rng.uniform(-0.2, 0.2));
   const auto path = (std::filesystem::temp_directory_path() / ("edac_policy_api_" + std::to_string(::getpid()) +
                                                                ".safetensors")).string();
-  run::save_actor(path, actor, {{"env", "walker2d"}});
+  policy::save_actor(path, actor, {{"env", "walker2d"}});
   return path;
 }
 

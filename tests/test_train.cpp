@@ -17,14 +17,14 @@
 #include "nn/actor.h"
 #include "nn/critic_ensemble.h"
 #include "nn/gemm.h"
-#include "run/run_lock.h"
-#include "run/tensorboard.h"
-#include "run/train_config.h"
+#include "io/run_lock.h"
+#include "io/tensorboard.h"
+#include "train/config.h"
 
 namespace edac {
 namespace {
 
-using run::TrainConfig;
+using train::TrainConfig;
 
 std::string error_of(const std::function<void()>& f) {
   try {
@@ -38,7 +38,7 @@ std::string error_of(const std::function<void()>& f) {
 TrainConfig from_yaml(const std::string& text, std::vector<std::string>* notes_out = nullptr) {
   TrainConfig c;
   std::vector<std::string> notes;
-  run::apply_yaml(c, text, "cfg.yaml", notes);
+  train::apply_yaml(c, text, "cfg.yaml", notes);
   if (notes_out) *notes_out = notes;
   return c;
 }
@@ -79,7 +79,7 @@ train_seed: 10
   EXPECT_EQ(c.env_name, "hopper-medium-v2");
   EXPECT_EQ(c.num_epochs, 3000);
   EXPECT_EQ(c.buffer_size, 1000000);
-  EXPECT_NO_THROW(run::validate(c));
+  EXPECT_NO_THROW(train::validate(c));
   std::string all;
   for (const auto& n : notes) all += n + "\n";
   for (const char* key : {"project", "group", "name", "device", "checkpoints_path", "deterministic_torch", "log_every"})
@@ -154,7 +154,7 @@ TEST(TrainConfig, ValidationNamesTheKey) {
   auto invalid = [](const std::function<void(TrainConfig&)>& change) {
     TrainConfig c;
     change(c);
-    return error_of([&] { run::validate(c); });
+    return error_of([&] { train::validate(c); });
   };
   EXPECT_NE(invalid([](TrainConfig& c) { c.num_critics = 0; }).find("num_critics"), std::string::npos);
   EXPECT_NE(invalid([](TrainConfig& c) { c.eta = -1; }).find("eta"), std::string::npos);
@@ -169,10 +169,10 @@ TEST(TrainConfig, ValidationNamesTheKey) {
   TrainConfig sac_n;
   sac_n.algorithm = "sac-n";
   EXPECT_EQ(invalid([](TrainConfig& c) { c.algorithm = "sac-n"; }), "");
-  run::resolve_defaults(sac_n);
+  train::resolve_defaults(sac_n);
   EXPECT_EQ(sac_n.eta, 0.0);
   TrainConfig edac;
-  run::resolve_defaults(edac);
+  train::resolve_defaults(edac);
   EXPECT_EQ(edac.eta, 1.0);
   EXPECT_EQ(invalid([](TrainConfig&) {}), "");
 }
@@ -181,13 +181,13 @@ TEST(RunDirectoryLock, OneHolderAtATimeAndReleasedWhenDropped) {
   const std::string dir = ::testing::TempDir() + "/edac_lock_test";
   std::filesystem::create_directories(dir);
   {
-    const run::RunDirectoryLock first(dir);
-    const std::string refused = error_of([&] { run::RunDirectoryLock second(dir); });
+    const io::RunDirectoryLock first(dir);
+    const std::string refused = error_of([&] { io::RunDirectoryLock second(dir); });
     EXPECT_NE(refused.find(dir + " is in use by another edac process (pid " + std::to_string(::getpid()) + ")"),
               std::string::npos)
         << refused;
   }
-  EXPECT_EQ(error_of([&] { run::RunDirectoryLock again(dir); }), "");
+  EXPECT_EQ(error_of([&] { io::RunDirectoryLock again(dir); }), "");
   std::filesystem::remove_all(dir);
 }
 
@@ -196,10 +196,10 @@ TEST(TrainConfig, ValidationPointsAtWhereTheValueWasSet) {
     return error_of([&] {
       TrainConfig c;
       std::vector<std::string> notes;
-      run::ConfigOrigins origins;
-      run::apply_yaml(c, yaml, "my.yaml", notes, &origins);
-      for (const auto& [k, v] : overrides) run::apply_override(c, k, v, notes, &origins);
-      run::validate(c, origins);
+      train::ConfigOrigins origins;
+      train::apply_yaml(c, yaml, "my.yaml", notes, &origins);
+      for (const auto& [k, v] : overrides) train::apply_override(c, k, v, notes, &origins);
+      train::validate(c, origins);
     });
   };
   EXPECT_EQ(invalid("algorithm: edac\nnum_critics: 0\n", {}), "my.yaml:2:14: num_critics = 0 must be in [1, 10000]");
@@ -219,21 +219,21 @@ TEST(TrainConfig, ValidationPointsAtWhereTheValueWasSet) {
 }
 
 TEST(TrainConfig, OverridesAcceptBothSpellingsAndBooleanFlags) {
-  const auto pairs = run::parse_override_args(
+  const auto pairs = train::parse_override_args(
       {"--eta", "0.5", "--batch-size=128", "--normalize", "--target_entropy", "-3", "--reduction", "mean-2"});
   ASSERT_EQ(pairs.size(), 5u);
   TrainConfig c;
   std::vector<std::string> notes;
-  for (const auto& [k, v] : pairs) run::apply_override(c, k, v, notes);
+  for (const auto& [k, v] : pairs) train::apply_override(c, k, v, notes);
   EXPECT_EQ(c.eta, 0.5);
   EXPECT_EQ(c.batch_size, 128);
   EXPECT_TRUE(c.normalize);
   ASSERT_TRUE(c.target_entropy.has_value());
   EXPECT_EQ(*c.target_entropy, -3.0);
   EXPECT_EQ(c.reduction, "mean-2");
-  EXPECT_NE(error_of([] { run::parse_override_args({"--eta"}); }).find("missing value"), std::string::npos);
-  EXPECT_NE(error_of([] { run::parse_override_args({"eta", "1"}); }).find("unexpected argument"), std::string::npos);
-  EXPECT_NE(error_of([&] { run::apply_override(c, "etaa", "1", notes); }).find("did you mean 'eta'"), std::string::npos);
+  EXPECT_NE(error_of([] { train::parse_override_args({"--eta"}); }).find("missing value"), std::string::npos);
+  EXPECT_NE(error_of([] { train::parse_override_args({"eta", "1"}); }).find("unexpected argument"), std::string::npos);
+  EXPECT_NE(error_of([&] { train::apply_override(c, "etaa", "1", notes); }).find("did you mean 'eta'"), std::string::npos);
 }
 
 TEST(TrainConfig, ResolvedYamlReadsBackToTheSameConfig) {
@@ -244,29 +244,29 @@ TEST(TrainConfig, ResolvedYamlReadsBackToTheSameConfig) {
   c.cql_clip_diff_min = -INFINITY;
   c.actor_learning_rate = 3e-5;
   c.tau = 0.1 + 0.2;  // not exactly representable in short decimal: must survive the round trip
-  const std::string yaml = run::to_yaml(c);
+  const std::string yaml = train::to_yaml(c);
   const TrainConfig back = from_yaml(yaml);
-  EXPECT_EQ(run::to_yaml(back), yaml);
+  EXPECT_EQ(train::to_yaml(back), yaml);
   EXPECT_EQ(back.dataset, c.dataset);
   EXPECT_EQ(back.tau, c.tau);
-  EXPECT_EQ(run::config_fingerprint(back), run::config_fingerprint(c));
+  EXPECT_EQ(train::config_fingerprint(back), train::config_fingerprint(c));
   TrainConfig other = c;
   other.eta = 2;
-  EXPECT_NE(run::config_fingerprint(other), run::config_fingerprint(c));
+  EXPECT_NE(train::config_fingerprint(other), train::config_fingerprint(c));
   other = c;
   other.threads = 7;  // does not change results
-  EXPECT_EQ(run::config_fingerprint(other), run::config_fingerprint(c));
+  EXPECT_EQ(train::config_fingerprint(other), train::config_fingerprint(c));
 }
 
 TEST(TrainConfig, EveryPresetLoadsAndValidatesWithThePapersEnsembleSizes) {
-  const auto names = run::preset_names();
+  const auto names = train::preset_names();
   EXPECT_EQ(names.size(), 4u * 18u);
   for (const auto& name : names) {
-    const TrainConfig c = from_yaml(run::preset_text(name));
-    EXPECT_NO_THROW(run::validate(c)) << name;
+    const TrainConfig c = from_yaml(train::preset_text(name));
+    EXPECT_NO_THROW(train::validate(c)) << name;
     EXPECT_EQ(name.substr(0, name.find('/')), c.algorithm) << name;
   }
-  auto preset = [](const std::string& name) { return from_yaml(run::preset_text(name)); };
+  auto preset = [](const std::string& name) { return from_yaml(train::preset_text(name)); };
   // algorithms.md §3.2.
   EXPECT_EQ(preset("edac/hopper-medium").num_critics, 50);
   EXPECT_EQ(preset("edac/hopper-medium").eta, 1.0);
@@ -280,13 +280,13 @@ TEST(TrainConfig, EveryPresetLoadsAndValidatesWithThePapersEnsembleSizes) {
   EXPECT_EQ(preset("cql/hopper-medium").cql_alpha, 10.0);
   EXPECT_TRUE(preset("cql/hopper-medium").normalize_reward);
   EXPECT_FALSE(preset("cql/walker2d-medium").normalize_reward);
-  EXPECT_NE(error_of([] { run::preset_text("edac/hoper-medium"); }).find("did you mean 'edac/hopper-medium'"),
+  EXPECT_NE(error_of([] { train::preset_text("edac/hoper-medium"); }).find("did you mean 'edac/hopper-medium'"),
             std::string::npos);
 }
 
 TEST(TrainConfig, HelpListsEveryKeyWithTypeAndDefault) {
-  const std::string help = run::options_help();
-  for (const auto& o : run::train_options()) {
+  const std::string help = train::options_help();
+  for (const auto& o : train::train_options()) {
     EXPECT_NE(help.find(o.name), std::string::npos) << o.name;
     EXPECT_FALSE(o.help.empty()) << o.name;
   }
@@ -376,8 +376,8 @@ TEST(OrthogonalInit, WeightsAreGainScaledSemiOrthogonalAndBiasesZero) {
 
 TEST(TensorBoard, Crc32cMatchesTheCastagnoliCheckValue) {
   // The standard check value of CRC-32C over "123456789".
-  EXPECT_EQ(run::crc32c("123456789", 9), 0xE3069283u);
-  EXPECT_EQ(run::crc32c("", 0), 0u);
+  EXPECT_EQ(io::crc32c("123456789", 9), 0xE3069283u);
+  EXPECT_EQ(io::crc32c("", 0), 0u);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -21,9 +21,9 @@
 #include "env/evaluate.h"
 #include "data/d4rl.h"
 #include "data/minari.h"
-#include "run/collect.h"
-#include "run/evaluation.h"
-#include "run/policy_io.h"
+#include "collect/collect.h"
+#include "eval/actor_policy.h"
+#include "policy/actor_file.h"
 #include "data/transitions.h"
 
 namespace {
@@ -353,13 +353,13 @@ int run_bench_data(const edac::bench::DataBenchOptions& o, bool json) {
   return 0;
 }
 
-void print_checkpoint(const edac::run::CheckpointRecord& c) {
+void print_checkpoint(const edac::collect::CheckpointRecord& c) {
   std::printf("step %9lld  eval return %10.2f  normalised %7.2f\n", static_cast<long long>(c.step), c.eval_return,
               c.normalized_score);
   std::fflush(stdout);
 }
 
-int report_collect_train(const edac::run::CollectTrainResult& r, const std::string& dir) {
+int report_collect_train(const edac::collect::CollectTrainResult& r, const std::string& dir) {
   if (r.interrupted) {
     std::printf("stopped at step %lld (state saved); edac collect train --resume %s continues exactly\n",
                 static_cast<long long>(r.steps_done), dir.c_str());
@@ -379,17 +379,17 @@ int report_collect_train(const edac::run::CollectTrainResult& r, const std::stri
 
 bool collect_stop_requested() { return edac::cli::stop_signal() != 0; }
 
-int run_collect_train(const edac::run::CollectTrainOptions& o, const std::string& hidden) {
+int run_collect_train(const edac::collect::CollectTrainOptions& o, const std::string& hidden) {
   auto options = o;
   options.hidden = parse_int_list(hidden, "--hidden");
   edac::cli::take_stop_signals_on_own_thread();
-  return report_collect_train(edac::run::collect_train(options, print_checkpoint, collect_stop_requested), o.out_dir);
+  return report_collect_train(edac::collect::collect_train(options, print_checkpoint, collect_stop_requested), o.out_dir);
 }
 
 int run_collect_train_resume(const std::string& dir, std::int64_t steps, int threads) {
   edac::cli::take_stop_signals_on_own_thread();
   return report_collect_train(
-      edac::run::resume_collect_train(dir, steps, threads, print_checkpoint, collect_stop_requested), dir);
+      edac::collect::resume_collect_train(dir, steps, threads, print_checkpoint, collect_stop_requested), dir);
 }
 
 // The shipped behaviour policy for env and kind: policies/<env>/<kind>.safetensors in the
@@ -407,12 +407,12 @@ std::string shipped_policy(const std::string& env, const std::string& kind) {
   return "";
 }
 
-int run_collect_dataset(edac::run::CollectDatasetOptions o) {
+int run_collect_dataset(edac::collect::CollectDatasetOptions o) {
   const bool needs_medium = o.kind == "medium" || o.kind == "medium-expert";
   const bool needs_expert = o.kind == "expert" || o.kind == "medium-expert";
   if (needs_medium && o.medium_policy.empty()) o.medium_policy = shipped_policy(o.env, "medium");
   if (needs_expert && o.expert_policy.empty()) o.expert_policy = shipped_policy(o.env, "expert");
-  const auto r = edac::run::collect_dataset(o);
+  const auto r = edac::collect::collect_dataset(o);
   std::printf("%s: %s-%s, %lld rows, %lld complete episodes, mean return %.2f\n", o.out.c_str(), o.env.c_str(),
               o.kind.c_str(), static_cast<long long>(r.rows), static_cast<long long>(r.episodes), r.mean_return);
   return 0;
@@ -431,7 +431,7 @@ struct EvalOptions {
 int run_eval(EvalOptions o) {
   std::map<std::string, std::string> meta;
   o.policy = edac::cli::resolve_policy_file(o.policy, o.best);
-  const auto actor = edac::run::load_actor(o.policy, &meta);
+  const auto actor = edac::policy::load_actor(o.policy, &meta);
   const std::string env = !o.env.empty() ? o.env : meta.count("env") ? meta["env"] : "";
   if (env.empty()) throw edac::Error(o.policy + ": the file names no env; pass --env NAME");
   const auto spec = edac::env::env_spec(env);
@@ -439,7 +439,7 @@ int run_eval(EvalOptions o) {
     throw edac::Error(o.policy + ": the policy is for obs " + std::to_string(actor.obs_dim) + " / act " +
                       std::to_string(actor.act_dim) + ", but " + spec.name + " has " + std::to_string(spec.obs_dim) +
                       " / " + std::to_string(spec.act_dim));
-  const auto r = edac::run::evaluate_actor(actor, env, o.episodes, o.seed, o.envs > 0 ? o.envs : edac::available_cores(),
+  const auto r = edac::eval::evaluate_actor(actor, env, o.episodes, o.seed, o.envs > 0 ? o.envs : edac::available_cores(),
                                            o.stochastic);
   if (o.json) {
     nlohmann::json j{{"policy", o.policy}, {"env", r.env}, {"episodes", o.episodes}, {"seed", o.seed},
@@ -492,7 +492,7 @@ int main(int argc, char** argv) {
 
   CLI::App* collect_cmd = app.add_subcommand("collect", "Make D4RL-style datasets on our environments");
   collect_cmd->require_subcommand(1);
-  edac::run::CollectTrainOptions collect_train_options;
+  edac::collect::CollectTrainOptions collect_train_options;
   std::string collect_hidden = "256,256";
   CLI::App* collect_train = collect_cmd->add_subcommand("train", "Online SAC (N = 2, rlkit settings), checkpointing policies");
   std::string collect_resume;
@@ -516,7 +516,7 @@ int main(int argc, char** argv) {
   collect_train->footer("SIGINT/SIGTERM save the state at the end of the current episode and stop (exit 130/143); "
                         "edac collect train --resume DIR continues exactly.");
 
-  edac::run::CollectDatasetOptions collect_dataset_options;
+  edac::collect::CollectDatasetOptions collect_dataset_options;
   CLI::App* collect_dataset = collect_cmd->add_subcommand("dataset", "Write one D4RL-style dataset");
   collect_dataset->add_option("env", collect_dataset_options.env, "halfcheetah, hopper or walker2d")->required();
   collect_dataset->add_option("kind", collect_dataset_options.kind, "random, medium, expert, medium-expert, medium-replay, full-replay")->required();

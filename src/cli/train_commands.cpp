@@ -9,9 +9,9 @@
 #include "core/error.h"
 #include "nn/actor.h"
 #include "nn/gemm.h"
-#include "run/policy_io.h"
-#include "run/train.h"
-#include "run/train_config.h"
+#include "policy/actor_file.h"
+#include "train/train.h"
+#include "train/config.h"
 
 namespace edac::cli {
 namespace fs = std::filesystem;
@@ -39,38 +39,38 @@ nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::js
 int run_train(CLI::App& cmd) {
   const TrainArgs& a = train_args;
   if (a.list_presets) {
-    for (const auto& name : run::preset_names()) std::cout << name << "\n";
+    for (const auto& name : train::preset_names()) std::cout << name << "\n";
     return 0;
   }
-  const auto overrides = run::parse_override_args(cmd.remaining());
+  const auto overrides = train::parse_override_args(cmd.remaining());
   std::vector<std::string> notes;
-  run::TrainHooks hooks;
+  train::TrainHooks hooks;
   hooks.stop_requested = [] { return stop_signal() != 0; };
   hooks.message = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   take_stop_signals_on_own_thread();
 
-  run::TrainResult result;
+  train::TrainResult result;
   if (!a.resume.empty()) {
     if (!a.config_file.empty() || !a.preset.empty() || a.overwrite)
       throw Error("--resume continues a run as it was configured; it cannot be combined with --config, --preset or "
                   "--overwrite");
-    result = run::resume(a.resume, overrides, hooks);
+    result = train::resume(a.resume, overrides, hooks);
   } else {
-    run::TrainConfig config;
-    run::ConfigOrigins origins;
+    train::TrainConfig config;
+    train::ConfigOrigins origins;
     if (!a.preset.empty())
-      run::apply_yaml(config, run::preset_text(a.preset), "preset " + a.preset, notes, &origins);
-    if (!a.config_file.empty()) run::apply_yaml_file(config, a.config_file, notes, &origins);
-    for (const auto& [key, value] : overrides) run::apply_override(config, key, value, notes, &origins);
+      train::apply_yaml(config, train::preset_text(a.preset), "preset " + a.preset, notes, &origins);
+    if (!a.config_file.empty()) train::apply_yaml_file(config, a.config_file, notes, &origins);
+    for (const auto& [key, value] : overrides) train::apply_override(config, key, value, notes, &origins);
     for (const auto& n : notes) std::fprintf(stderr, "edac: note: %s\n", n.c_str());
     // Here, where it is known which line or flag set each key, so an error can point at it.
-    run::validate(config, origins);
+    train::validate(config, origins);
     if (a.print_config) {
-      run::resolve_defaults(config);
-      std::cout << run::to_yaml(config);
+      train::resolve_defaults(config);
+      std::cout << train::to_yaml(config);
       return 0;
     }
-    result = run::train(config, a.overwrite, hooks);
+    result = train::train(config, a.overwrite, hooks);
   }
   if (a.json) {
     std::cout << nlohmann::json{{"run_dir", result.run_dir},
@@ -101,7 +101,7 @@ int run_train(CLI::App& cmd) {
 
 int run_act() {
   const std::string path = resolve_policy_file(act_args.policy, act_args.best);
-  const nn::TanhGaussianActor<float> actor = run::load_actor(path);
+  const nn::TanhGaussianActor<float> actor = policy::load_actor(path);
   nn::init_kernel_thread();
   nn::ActorWorkspace<float> ws(actor, 1);
   std::vector<float> obs(actor.obs_dim), action(actor.act_dim);
@@ -143,14 +143,14 @@ int run_export() {
   if (fs::exists(export_args.out, ec) && !export_args.overwrite)
     throw Error(export_args.out + " already exists (use --overwrite to replace it)");
   std::map<std::string, std::string> meta;
-  const nn::TanhGaussianActor<float> actor = run::load_actor(path, &meta);
+  const nn::TanhGaussianActor<float> actor = policy::load_actor(path, &meta);
   // The actor file keeps what describes the policy, not the run's internals.
   std::map<std::string, std::string> kept;
   for (const char* key : {"env", "task", "algorithm", "normalized_score", "edac_version", "dataset"})
     if (meta.count(key)) kept[key] = meta[key];
   if (meta.count("run.updates")) kept["updates"] = meta["run.updates"];
   kept["exported_from"] = path;
-  run::save_actor(export_args.out, actor, kept);
+  policy::save_actor(export_args.out, actor, kept);
   std::printf("wrote %s (actor %d -> %d, from %s)\n", export_args.out.c_str(), actor.obs_dim, actor.act_dim,
               path.c_str());
   return 0;
@@ -170,7 +170,7 @@ std::string resolve_policy_file(const std::string& path, bool best) {
     if (!fs::exists(p, ec)) throw Error(path + ": no best checkpoint yet (nothing evaluated?)");
     return p.string();
   }
-  const std::string newest = run::newest_checkpoint(path);
+  const std::string newest = train::newest_checkpoint(path);
   if (newest.empty()) throw Error(path + ": no checkpoint in " + (fs::path(path) / "checkpoints").string());
   return newest;
 }
@@ -186,7 +186,7 @@ TrainCommands add_train_commands(CLI::App& app) {
   c.train->add_flag("--list-presets", train_args.list_presets, "List the built-in presets");
   c.train->add_flag("--json", train_args.json, "Print the result as one JSON object");
   c.train->add_flag("--print-config", train_args.print_config, "Print the resolved config as YAML and exit");
-  c.train->footer(run::options_help() +
+  c.train->footer(train::options_help() +
                   "Sources apply in order: defaults, --preset, --config, then --key value overrides.\n"
                   "SIGINT/SIGTERM checkpoint and stop (exit 130/143); edac train --resume RUN_DIR continues exactly.");
 

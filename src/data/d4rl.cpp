@@ -300,4 +300,10 @@ void write_d4rl(const std::string& path, const D4rlDataset& ds, const WriteOptio
   }
 }
 
+const std::vector<std::string>& dataset_kinds() {
+  static const std::vector<std::string> kinds = {"random",        "medium",        "expert",
+                                                 "medium-expert", "medium-replay", "full-replay"};
+  return kinds;
+}
+
 }  // namespace edac::data

@@ -75,4 +75,8 @@ struct DatasetName {
 };
 DatasetName parse_dataset_name(const std::string& path_or_id);
 
+// D4RL's dataset kinds for the Gym-MuJoCo tasks (random, medium, expert, medium-expert,
+// medium-replay, full-replay).
+const std::vector<std::string>& dataset_kinds();
+
 }  // namespace edac::data

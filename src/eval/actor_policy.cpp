@@ -1,8 +1,8 @@
-#include "run/evaluation.h"
+#include "eval/actor_policy.h"
 
 #include "nn/gemm.h"
 
-namespace edac::run {
+namespace edac::eval {
 
 ActorPolicy::ActorPolicy(nn::TanhGaussianActor<float> actor, bool stochastic)
     : actor_(std::move(actor)), ws_(actor_, 1), stochastic_(stochastic), obs_(actor_.obs_dim), act_(actor_.act_dim),
@@ -31,4 +31,4 @@ env::EvaluationResult evaluate_actor(const nn::TanhGaussianActor<float>& actor, 
       num_envs, nn::init_kernel_thread);
 }
 
-}  // namespace edac::run
+}  // namespace edac::eval

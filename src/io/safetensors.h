@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace edac::run {
+namespace edac::io {
 
 struct Tensor {
   std::vector<std::int64_t> shape;
@@ -33,4 +33,4 @@ void write_file_atomically(const std::string& path, const std::string& bytes);
 // leave in `folder` when their process is killed mid-write; they are never read.
 void remove_temporary_files(const std::string& folder);
 
-}  // namespace edac::run
+}  // namespace edac::io

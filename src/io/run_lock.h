@@ -5,7 +5,7 @@
 #pragma once
 #include <string>
 
-namespace edac::run {
+namespace edac::io {
 
 // An exclusive flock on DIR/.lock, held until destruction. The kernel drops it when the process
 // ends, however it ends, so a killed run never leaves its directory locked. Throws edac::Error
@@ -21,4 +21,4 @@ class RunDirectoryLock {
   int fd_ = -1;
 };
 
-}  // namespace edac::run
+}  // namespace edac::io

@@ -17,9 +17,9 @@
 #include <vector>
 
 #include "data/transitions.h"
-#include "run/train_config.h"
+#include "train/config.h"
 
-namespace edac::run {
+namespace edac::train {
 
 struct TrainResult {
   std::string run_dir;
@@ -54,4 +54,4 @@ TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::
 // The newest step checkpoint of a run directory (empty if none).
 std::string newest_checkpoint(const std::string& run_dir);
 
-}  // namespace edac::run
+}  // namespace edac::train

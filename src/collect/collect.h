@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-namespace edac::run {
+namespace edac::collect {
 
 struct CollectTrainOptions {
   std::string env;
@@ -95,7 +95,4 @@ struct CollectDatasetResult {
 
 CollectDatasetResult collect_dataset(const CollectDatasetOptions& options);
 
-// The kinds collect_dataset makes.
-const std::vector<std::string>& dataset_kinds();
-
-}  // namespace edac::run
+}  // namespace edac::collect

@@ -10,7 +10,7 @@
 #include "env/evaluate.h"
 #include "nn/actor.h"
 
-namespace edac::run {
+namespace edac::eval {
 
 class ActorPolicy final : public env::Policy {
  public:
@@ -33,4 +33,4 @@ class ActorPolicy final : public env::Policy {
 env::EvaluationResult evaluate_actor(const nn::TanhGaussianActor<float>& actor, const std::string& env_name,
                                      int episodes, std::uint64_t seed, int num_envs, bool stochastic = false);
 
-}  // namespace edac::run
+}  // namespace edac::eval

@@ -1,4 +1,4 @@
-#include "run/state_io.h"
+#include "io/state_file.h"
 
 #include <bit>
 #include <iomanip>
@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 
-namespace edac::run {
+namespace edac::io {
 
 std::string hex64(std::uint64_t v) {
   std::ostringstream os;
@@ -157,4 +157,4 @@ void load_learner_state(algo::Learner& learner, const TensorFile& f, const std::
   learner.visit_state(visitor);
 }
 
-}  // namespace edac::run
+}  // namespace edac::io

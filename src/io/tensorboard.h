@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <string>
 
-namespace edac::run {
+namespace edac::io {
 
 // CRC-32C (Castagnoli), as TFRecord uses it.
 std::uint32_t crc32c(const void* data, std::size_t size);
@@ -31,4 +31,4 @@ class EventWriter {
   std::FILE* file_ = nullptr;
 };
 
-}  // namespace edac::run
+}  // namespace edac::io

@@ -9,9 +9,9 @@
 
 #include "algo/learner.h"
 #include "core/rng.h"
-#include "run/safetensors.h"
+#include "io/safetensors.h"
 
-namespace edac::run {
+namespace edac::io {
 
 std::string hex64(std::uint64_t v);
 // Throws edac::Error "<what>: not a hexadecimal value" for anything but 1–16 hex digits.
@@ -75,4 +75,4 @@ void save_learner_state(algo::Learner& learner, TensorFile& f);
 // naming `path` and the entry.
 void load_learner_state(algo::Learner& learner, const TensorFile& f, const std::string& path);
 
-}  // namespace edac::run
+}  // namespace edac::io

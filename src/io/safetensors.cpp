@@ -1,4 +1,4 @@
-#include "run/safetensors.h"
+#include "io/safetensors.h"
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -10,7 +10,7 @@
 
 #include "core/error.h"
 
-namespace edac::run {
+namespace edac::io {
 
 const Tensor& TensorFile::at(const std::string& name, const std::string& path) const {
   auto it = tensors.find(name);
@@ -123,4 +123,4 @@ TensorFile read_safetensors(const std::string& path) {
   return file;
 }
 
-}  // namespace edac::run
+}  // namespace edac::io

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace edac::run {
+namespace edac::train {
 
 struct TrainConfig {
   // What to train on.
@@ -130,7 +130,4 @@ std::vector<std::string> preset_names();
 // Throws edac::Error (listing close names) for an unknown preset.
 std::string preset_text(const std::string& name);
 
-// The closest of `candidates` to `word` (edit distance), or empty if none is close.
-std::string nearest(const std::string& word, const std::vector<std::string>& candidates);
-
-}  // namespace edac::run
+}  // namespace edac::train

@@ -6,7 +6,7 @@
 #include "core/error.h"
 #include "nn/actor.h"
 #include "nn/gemm.h"
-#include "run/policy_io.h"
+#include "policy/actor_file.h"
 
 namespace edac {
 
@@ -32,7 +32,7 @@ Policy::~Policy() = default;
 Policy Policy::load(const std::string& path) {
   nn::init_kernel_thread();  // the GEMMs run on the calling thread
   std::map<std::string, std::string> metadata;
-  auto actor = run::load_actor(path, &metadata);
+  auto actor = policy::load_actor(path, &metadata);
   return Policy(std::make_unique<Impl>(std::move(actor), std::move(metadata)));
 }
 

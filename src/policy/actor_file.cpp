@@ -1,10 +1,10 @@
-#include "run/policy_io.h"
+#include "policy/actor_file.h"
 
 #include <sstream>
 
 #include "core/error.h"
 
-namespace edac::run {
+namespace edac::policy {
 namespace {
 
 std::string join(const std::vector<int>& v) {
@@ -25,9 +25,9 @@ int parse_int(const std::map<std::string, std::string>& m, const std::string& ke
 
 }  // namespace
 
-TensorFile actor_tensors(const nn::TanhGaussianActor<float>& actor, std::map<std::string, std::string> metadata) {
+io::TensorFile actor_tensors(const nn::TanhGaussianActor<float>& actor, std::map<std::string, std::string> metadata) {
   const nn::MlpShape& s = actor.shape;
-  TensorFile f;
+  io::TensorFile f;
   f.metadata = std::move(metadata);
   f.metadata["format"] = "edac-actor-v1";
   f.metadata["obs_dim"] = std::to_string(actor.obs_dim);
@@ -47,7 +47,7 @@ TensorFile actor_tensors(const nn::TanhGaussianActor<float>& actor, std::map<std
   const float* W = p + s.weight_offset[L];
   const float* b = p + s.bias_offset[L];
   for (int head = 0; head < 2; ++head) {
-    Tensor w{{h, A}, std::vector<float>(std::size_t(h) * A)}, bias{{A}, std::vector<float>(A)};
+    io::Tensor w{{h, A}, std::vector<float>(std::size_t(h) * A)}, bias{{A}, std::vector<float>(A)};
     for (int i = 0; i < h; ++i)
       for (int j = 0; j < A; ++j) w.values[std::size_t(i) * A + j] = W[std::size_t(i) * 2 * A + head * A + j];
     for (int j = 0; j < A; ++j) bias.values[j] = b[head * A + j];
@@ -60,10 +60,10 @@ TensorFile actor_tensors(const nn::TanhGaussianActor<float>& actor, std::map<std
 
 void save_actor(const std::string& path, const nn::TanhGaussianActor<float>& actor,
                 std::map<std::string, std::string> metadata) {
-  write_safetensors(path, actor_tensors(actor, std::move(metadata)));
+  io::write_safetensors(path, actor_tensors(actor, std::move(metadata)));
 }
 
-nn::TanhGaussianActor<float> actor_from_tensors(const TensorFile& f, const std::string& path) {
+nn::TanhGaussianActor<float> actor_from_tensors(const io::TensorFile& f, const std::string& path) {
   const int obs = parse_int(f.metadata, "obs_dim", path), act = parse_int(f.metadata, "act_dim", path);
   std::vector<int> hidden;
   {
@@ -85,7 +85,7 @@ nn::TanhGaussianActor<float> actor_from_tensors(const TensorFile& f, const std::
   const nn::MlpShape& s = actor.shape;
   float* p = actor.params.data();
   auto take = [&](const std::string& name, std::vector<std::int64_t> shape) -> const std::vector<float>& {
-    const Tensor& t = f.at(name, path);
+    const io::Tensor& t = f.at(name, path);
     if (t.shape != shape) {
       std::string want, got;
       for (auto d : shape) want += (want.empty() ? "" : ", ") + std::to_string(d);
@@ -114,9 +114,9 @@ nn::TanhGaussianActor<float> actor_from_tensors(const TensorFile& f, const std::
 }
 
 nn::TanhGaussianActor<float> load_actor(const std::string& path, std::map<std::string, std::string>* metadata) {
-  const TensorFile f = read_safetensors(path);
+  const io::TensorFile f = io::read_safetensors(path);
   if (metadata) *metadata = f.metadata;
   return actor_from_tensors(f, path);
 }
 
-}  // namespace edac::run
+}  // namespace edac::policy

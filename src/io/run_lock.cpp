@@ -1,4 +1,4 @@
-#include "run/run_lock.h"
+#include "io/run_lock.h"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -11,7 +11,7 @@
 
 #include "core/error.h"
 
-namespace edac::run {
+namespace edac::io {
 
 RunDirectoryLock::RunDirectoryLock(const std::string& dir) {
   const std::string path = (std::filesystem::path(dir) / ".lock").string();
@@ -40,4 +40,4 @@ RunDirectoryLock::~RunDirectoryLock() {
   if (fd_ >= 0) ::close(fd_);  // closing releases the flock
 }
 
-}  // namespace edac::run
+}  // namespace edac::io

@@ -1,4 +1,4 @@
-#include "run/train.h"
+#include "train/train.h"
 
 #include <unistd.h>
 
@@ -23,15 +23,15 @@
 #include "data/minari.h"
 #include "env/environment.h"
 #include "nn/gemm.h"
-#include "run/collect.h"
-#include "run/evaluation.h"
-#include "run/policy_io.h"
-#include "run/run_lock.h"
-#include "run/safetensors.h"
-#include "run/state_io.h"
-#include "run/tensorboard.h"
+#include "collect/collect.h"
+#include "eval/actor_policy.h"
+#include "policy/actor_file.h"
+#include "io/run_lock.h"
+#include "io/safetensors.h"
+#include "io/state_file.h"
+#include "io/tensorboard.h"
 
-namespace edac::run {
+namespace edac::train {
 namespace fs = std::filesystem;
 
 namespace {
@@ -133,13 +133,13 @@ PreparedData prepare_data(const TrainConfig& c, const env::EnvSpec& spec) {
     apply(t.next_observations);
   }
 
-  Hasher h;
+  io::Hasher h;
   h.add(t.observations);
   h.add(t.actions);
   h.add(t.rewards);
   h.add(t.next_observations);
   h.add(t.terminals);
-  p.fingerprint = hex64(h.value()) + "-" + std::to_string(t.size);
+  p.fingerprint = io::hex64(h.value()) + "-" + std::to_string(t.size);
   return p;
 }
 
@@ -287,8 +287,8 @@ void save_checkpoint(const std::string& path, algo::Learner& learner, const RunS
   meta["env"] = env::resolve_env_name(c.env_name);
   meta["task"] = c.env_name;
   meta["algorithm"] = c.algorithm;
-  TensorFile f = actor_tensors(evaluation_actor(learner, data), meta);
-  save_learner_state(learner, f);
+  io::TensorFile f = policy::actor_tensors(evaluation_actor(learner, data), meta);
+  io::save_learner_state(learner, f);
   f.metadata["format"] = kCheckpointFormat;
   f.metadata["edac_version"] = EDAC_VERSION;
   f.metadata["config"] = to_yaml(c);
@@ -299,29 +299,29 @@ void save_checkpoint(const std::string& path, algo::Learner& learner, const RunS
   f.metadata["run.update_in_epoch"] = std::to_string(s.update_in_epoch);
   f.metadata["run.updates"] = std::to_string(learner.step());
   nlohmann::json sums = nlohmann::json::array();
-  for (std::size_t i = 0; i < s.metric_names.size(); ++i) sums.push_back({s.metric_names[i], double_bits(s.metric_sums[i])});
+  for (std::size_t i = 0; i < s.metric_names.size(); ++i) sums.push_back({s.metric_names[i], io::double_bits(s.metric_sums[i])});
   f.metadata["run.metric_sums"] = sums.dump();
-  f.metadata["run.sampling_rng"] = rng_text(s.sampling_rng);
+  f.metadata["run.sampling_rng"] = io::rng_text(s.sampling_rng);
   f.metadata["run.has_eval"] = s.has_eval ? "1" : "0";
-  f.metadata["run.last_score"] = double_bits(s.last_score);
-  f.metadata["run.last_return"] = double_bits(s.last_return);
-  f.metadata["run.best_score"] = double_bits(s.best_score);
-  f.metadata["run.best_return"] = double_bits(s.best_return);
+  f.metadata["run.last_score"] = io::double_bits(s.last_score);
+  f.metadata["run.last_return"] = io::double_bits(s.last_return);
+  f.metadata["run.best_score"] = io::double_bits(s.best_score);
+  f.metadata["run.best_return"] = io::double_bits(s.best_return);
   f.metadata["run.best_epoch"] = std::to_string(s.best_epoch);
   f.metadata["run.metrics_jsonl_bytes"] = std::to_string(s.metrics_jsonl_bytes);
   f.metadata["run.metrics_csv_bytes"] = std::to_string(s.metrics_csv_bytes);
   f.metadata["run.timing_bytes"] = std::to_string(s.timing_bytes);
   f.metadata["run.events_bytes"] = std::to_string(s.events_bytes);
-  f.metadata["run.wall_s"] = double_bits(s.wall_s);
+  f.metadata["run.wall_s"] = io::double_bits(s.wall_s);
   if (std::isfinite(s.last_score)) f.metadata["normalized_score"] = format_number(s.last_score);
-  f.metadata["checksum"] = hex64(tensor_checksum(f));
-  write_safetensors(path, f);
+  f.metadata["checksum"] = io::hex64(io::tensor_checksum(f));
+  io::write_safetensors(path, f);
 }
 
 // Checks that a checkpoint was written by the run's config. The fingerprint decides when it
 // matches; when not, the config saved in the checkpoint is compared key by key, since another
 // edac build may fingerprint the same config differently. Returns a note for that case.
-std::string check_checkpoint_config(const CheckedStateFile& f, const std::string& path, const TrainConfig& c) {
+std::string check_checkpoint_config(const io::CheckedStateFile& f, const std::string& path, const TrainConfig& c) {
   if (f.meta("config_fingerprint") == config_fingerprint(c)) return {};
   TrainConfig written;
   std::vector<std::string> notes;
@@ -344,12 +344,12 @@ std::string check_checkpoint_config(const CheckedStateFile& f, const std::string
 // Returns a note for the user, or empty.
 std::string load_checkpoint(const std::string& path, algo::Learner& learner, RunState& s, const TrainConfig& c,
                             const PreparedData& data) {
-  CheckedStateFile f(path, kCheckpointFormat, "checkpoint");
+  io::CheckedStateFile f(path, kCheckpointFormat, "checkpoint");
   const std::string note = check_checkpoint_config(f, path, c);
   if (f.meta("dataset_fingerprint") != data.fingerprint)
     throw Error(path + ": trained on a different dataset (fingerprint " + f.meta("dataset_fingerprint") + ", " +
                 data.path + " gives " + data.fingerprint + ")");
-  load_learner_state(learner, f.file(), path);
+  io::load_learner_state(learner, f.file(), path);
   s.epoch = static_cast<int>(f.integer("run.epoch"));
   s.update_in_epoch = static_cast<int>(f.integer("run.update_in_epoch"));
   s.metric_names.clear();
@@ -357,7 +357,7 @@ std::string load_checkpoint(const std::string& path, algo::Learner& learner, Run
   try {
     for (const auto& item : nlohmann::json::parse(f.meta("run.metric_sums"))) {
       s.metric_names.push_back(item.at(0).get<std::string>());
-      s.metric_sums.push_back(bits_double(item.at(1).get<std::string>(), path));
+      s.metric_sums.push_back(io::bits_double(item.at(1).get<std::string>(), path));
     }
   } catch (const nlohmann::json::exception&) {
     throw Error(path + ": metadata 'run.metric_sums' is malformed");
@@ -491,7 +491,7 @@ void write_summary(const std::string& run_dir, const TrainConfig& c, const RunSt
                      {"return", number_or_null(s.best_return)},
                      {"epoch", s.best_epoch}}},
                    {"wall_s", s.wall_s}};
-  write_file_atomically((fs::path(run_dir) / "summary.json").string(), j.dump(2) + "\n");
+  io::write_file_atomically((fs::path(run_dir) / "summary.json").string(), j.dump(2) + "\n");
 }
 
 std::string default_run_dir(const TrainConfig& c) {
@@ -517,13 +517,13 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   fs::create_directories(dir / "checkpoints");
   std::string resume_note;
   if (resuming) {
-    remove_temporary_files((dir / "checkpoints").string());
+    io::remove_temporary_files((dir / "checkpoints").string());
     const auto checkpoints = step_checkpoints(run_dir);
     if (checkpoints.empty())
       throw Error(run_dir + ": no checkpoint to resume from (start a new run with --overwrite)");
     resume_note = load_checkpoint(checkpoints.back().second, *learner, s, c, data);
     // Only now that the checkpoint is known good may the run's files change.
-    if (rewrite_config) write_file_atomically((dir / "config.yaml").string(), to_yaml(c));
+    if (rewrite_config) io::write_file_atomically((dir / "config.yaml").string(), to_yaml(c));
   }
   const long long total_updates = static_cast<long long>(c.num_epochs) * c.num_updates_on_epoch;
   if (resuming && learner->step() > total_updates)
@@ -533,7 +533,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   AppendFile metrics_jsonl((dir / "metrics.jsonl").string(), resuming ? s.metrics_jsonl_bytes : 0);
   AppendFile metrics_csv((dir / "metrics.csv").string(), resuming ? s.metrics_csv_bytes : 0);
   AppendFile timing((dir / "timing.jsonl").string(), resuming ? s.timing_bytes : 0);
-  EventWriter events((dir / kEventsFile).string(), resuming ? s.events_bytes : 0);
+  io::EventWriter events((dir / kEventsFile).string(), resuming ? s.events_bytes : 0);
 
   Progress progress(c.progress, hooks);
   progress.line("edac train: " + c.algorithm + " on " + c.env_name + " (" + std::to_string(transitions) +
@@ -613,7 +613,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
     const bool evaluate = c.eval_episodes > 0 && (s.epoch % c.eval_every == 0 || s.epoch == c.num_epochs);
     bool new_best = false;
     if (evaluate) {
-      const env::EvaluationResult r = evaluate_actor(evaluation_actor(*learner, data), spec.name, c.eval_episodes,
+      const env::EvaluationResult r = eval::evaluate_actor(evaluation_actor(*learner, data), spec.name, c.eval_episodes,
                                                      static_cast<std::uint64_t>(c.eval_seed), eval_envs);
       row["eval_return"] = r.mean_return;
       row["eval_return_std"] = r.std_return;
@@ -734,7 +734,7 @@ std::string resolve_dataset_path(const TrainConfig& c) {
       if (fs::exists(p, ec)) return p.string();
       searched += "\n  " + p.string();
     }
-  const auto& kinds = dataset_kinds();
+  const auto& kinds = data::dataset_kinds();
   if (std::find(kinds.begin(), kinds.end(), n.kind) == kinds.end()) {
     // A typo: no collect command makes this kind, so say which kinds exist.
     const std::string near = nearest(n.kind, kinds);
@@ -774,14 +774,14 @@ TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& h
   }
   fs::create_directories(run_dir, ec);
   if (ec) throw Error("cannot create run directory '" + run_dir + "': " + ec.message());
-  const RunDirectoryLock lock(run_dir);  // before --overwrite removes anything a running run writes
+  const io::RunDirectoryLock lock(run_dir);  // before --overwrite removes anything a running run writes
   if (existed) {
     // Only what a run writes is removed: anything else in the folder stays.
     for (const char* name : {"config.yaml", "metrics.jsonl", "metrics.csv", "timing.jsonl", kEventsFile, "summary.json"})
       fs::remove(fs::path(run_dir) / name, ec);
     fs::remove_all(fs::path(run_dir) / "checkpoints", ec);
   }
-  write_file_atomically((fs::path(run_dir) / "config.yaml").string(), to_yaml(c));
+  io::write_file_atomically((fs::path(run_dir) / "config.yaml").string(), to_yaml(c));
   return run_loop(c, std::move(data), run_dir, false, false, hooks);
 }
 
@@ -790,7 +790,7 @@ TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::
   const std::string config_path = (fs::path(run_dir) / "config.yaml").string();
   std::error_code ec;
   if (!fs::exists(config_path, ec)) throw Error(run_dir + ": not a run directory (no config.yaml)");
-  const RunDirectoryLock lock(run_dir);
+  const io::RunDirectoryLock lock(run_dir);
   TrainConfig c;
   std::vector<std::string> notes;
   ConfigOrigins origins;
@@ -813,4 +813,4 @@ TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::
   return run_loop(c, prepare_data(c, env::env_spec(c.env_name)), run_dir, true, config_changed, hooks);
 }
 
-}  // namespace edac::run
+}  // namespace edac::train

@@ -1,4 +1,4 @@
-#include "run/tensorboard.h"
+#include "io/tensorboard.h"
 
 #include <unistd.h>
 
@@ -9,7 +9,7 @@
 
 #include "core/error.h"
 
-namespace edac::run {
+namespace edac::io {
 namespace {
 
 std::array<std::uint32_t, 256> make_crc_table() {
@@ -119,4 +119,4 @@ long long EventWriter::sync() {
   return static_cast<long long>(std::ftell(file_));
 }
 
-}  // namespace edac::run
+}  // namespace edac::io

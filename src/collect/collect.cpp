@@ -1,4 +1,4 @@
-#include "run/collect.h"
+#include "collect/collect.h"
 
 #include <chrono>
 #include <cmath>
@@ -15,13 +15,13 @@
 #include "env/environment.h"
 #include "env/evaluate.h"
 #include "nn/gemm.h"
-#include "run/evaluation.h"
-#include "run/policy_io.h"
-#include "run/run_lock.h"
-#include "run/safetensors.h"
-#include "run/state_io.h"
+#include "eval/actor_policy.h"
+#include "policy/actor_file.h"
+#include "io/run_lock.h"
+#include "io/safetensors.h"
+#include "io/state_file.h"
 
-namespace edac::run {
+namespace edac::collect {
 namespace fs = std::filesystem;
 
 namespace {
@@ -44,7 +44,7 @@ void mark(const env::StepResult& r, int steps_in_episode, int max_steps, bool& t
 }
 
 // The rows of one episode of `policy` (nullptr: uniform random actions) from `seed`.
-data::DatasetBuilder run_episode(env::Environment& e, ActorPolicy* policy, std::uint64_t seed) {
+data::DatasetBuilder run_episode(env::Environment& e, eval::ActorPolicy* policy, std::uint64_t seed) {
   const env::EnvSpec& s = e.spec();
   data::DatasetBuilder out(s.obs_dim, s.act_dim, s.nq, s.nv, s.max_episode_steps);
   std::vector<double> obs = e.reset(seed), action(s.act_dim);
@@ -81,7 +81,7 @@ struct BehaviourPolicy {
 BehaviourPolicy load_behaviour_policy(const std::string& path, const env::EnvSpec& s) {
   BehaviourPolicy p;
   p.path = path;
-  p.actor = load_actor(path, &p.metadata);
+  p.actor = policy::load_actor(path, &p.metadata);
   if (p.actor.obs_dim != s.obs_dim || p.actor.act_dim != s.act_dim)
     throw Error(path + ": the policy is for obs " + std::to_string(p.actor.obs_dim) + " / act " +
                 std::to_string(p.actor.act_dim) + ", but " + s.name + " has " + std::to_string(s.obs_dim) + " / " +
@@ -95,10 +95,10 @@ data::DatasetBuilder collect_rows(const std::string& env_name, const BehaviourPo
                                   std::uint64_t seed, int num_envs) {
   const int K = std::max(1, num_envs);
   std::vector<std::unique_ptr<env::Environment>> envs;
-  std::vector<std::unique_ptr<ActorPolicy>> policies;
+  std::vector<std::unique_ptr<eval::ActorPolicy>> policies;
   for (int k = 0; k < K; ++k) {
     envs.push_back(env::make_env(env_name));
-    if (policy) policies.push_back(std::make_unique<ActorPolicy>(policy->actor, true));
+    if (policy) policies.push_back(std::make_unique<eval::ActorPolicy>(policy->actor, true));
   }
   const env::EnvSpec& s = envs[0]->spec();
   data::DatasetBuilder all(s.obs_dim, s.act_dim, s.nq, s.nv, size + s.max_episode_steps);
@@ -125,12 +125,6 @@ std::map<std::string, std::string> base_metadata(const std::string& env, const s
 }
 
 }  // namespace
-
-const std::vector<std::string>& dataset_kinds() {
-  static const std::vector<std::string> kinds = {"random",        "medium",      "expert",
-                                                 "medium-expert", "medium-replay", "full-replay"};
-  return kinds;
-}
 
 namespace {
 
@@ -206,13 +200,13 @@ std::string policy_file_name(std::int64_t step) {
 
 void save_state(const fs::path& dir, const CollectTrainOptions& o, double medium_return, algo::SacNLearner& learner,
                 const data::DatasetBuilder& buffer, const CollectState& s, double seconds) {
-  TensorFile f;
-  save_learner_state(learner, f);
+  io::TensorFile f;
+  io::save_learner_state(learner, f);
   const data::D4rlDataset& d = buffer.dataset();
   for (const BufferArray& a : kBufferArrays) {
     const std::int64_t width = a.row_width(d);
     const auto n = static_cast<std::ptrdiff_t>(d.rows * width);
-    Tensor t;
+    io::Tensor t;
     t.shape = {d.rows, width};
     if (a.values) t.values.assign((d.*a.values).begin(), (d.*a.values).begin() + n);
     else t.values.assign((d.*a.flags).begin(), (d.*a.flags).begin() + n);
@@ -220,22 +214,22 @@ void save_state(const fs::path& dir, const CollectTrainOptions& o, double medium
   }
   nlohmann::json checkpoints = nlohmann::json::array();
   for (const auto& c : s.result.checkpoints)
-    checkpoints.push_back({c.step, double_bits(c.eval_return), double_bits(c.normalized_score)});
+    checkpoints.push_back({c.step, io::double_bits(c.eval_return), io::double_bits(c.normalized_score)});
   f.metadata["format"] = kCollectStateFormat;
   f.metadata["edac_version"] = EDAC_VERSION;
   f.metadata["options"] = options_json(o, medium_return).dump();
   f.metadata["step"] = std::to_string(s.step);
   f.metadata["episode"] = std::to_string(s.episode);
-  f.metadata["rng.sampling"] = rng_text(s.sampler);
-  f.metadata["rng.random_actions"] = rng_text(s.random);
-  f.metadata["rng.behaviour_noise"] = rng_text(s.noise);
+  f.metadata["rng.sampling"] = io::rng_text(s.sampler);
+  f.metadata["rng.random_actions"] = io::rng_text(s.random);
+  f.metadata["rng.behaviour_noise"] = io::rng_text(s.noise);
   f.metadata["checkpoints"] = checkpoints.dump();
   f.metadata["medium_step"] = std::to_string(s.result.medium_step);
   f.metadata["expert_step"] = std::to_string(s.result.expert.step);
-  f.metadata["seconds"] = double_bits(seconds);
+  f.metadata["seconds"] = io::double_bits(seconds);
   f.metadata["log_bytes"] = std::to_string(s.log_bytes);
-  f.metadata["checksum"] = hex64(tensor_checksum(f));
-  write_safetensors((dir / kStateFile).string(), f);
+  f.metadata["checksum"] = io::hex64(io::tensor_checksum(f));
+  io::write_safetensors((dir / kStateFile).string(), f);
 }
 
 // The training loop from state `s` (a fresh one: step 0) to options.steps, or to the first
@@ -295,7 +289,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
 
     if (step % o.checkpoint_every == 0 || step == o.steps) {
       const auto snapshot = learner.actor();
-      const auto eval = evaluate_actor(snapshot, o.env, o.eval_episodes, o.seed + 7777, std::min(threads, o.eval_episodes));
+      const auto eval = eval::evaluate_actor(snapshot, o.env, o.eval_episodes, o.seed + 7777, std::min(threads, o.eval_episodes));
       CheckpointRecord rec;
       rec.step = step;
       rec.eval_return = eval.mean_return;
@@ -306,7 +300,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
       meta["eval_return"] = std::to_string(eval.mean_return);
       meta["eval_normalized_score"] = std::to_string(eval.mean_normalized_score);
       meta["eval_episodes"] = std::to_string(o.eval_episodes);
-      save_actor(rec.file, snapshot, meta);
+      policy::save_actor(rec.file, snapshot, meta);
       result.checkpoints.push_back(rec);
       if (result.medium_step < 0 && eval.mean_return >= medium_return) {
         result.medium_step = step;
@@ -359,7 +353,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
                          {"expert_step", result.expert.step},
                          {"expert_eval_return", result.expert.eval_return},
                          {"seconds", result.seconds}};
-  write_file_atomically((dir / "collect.json").string(), summary.dump(2) + "\n");
+  io::write_file_atomically((dir / "collect.json").string(), summary.dump(2) + "\n");
   return result;
 }
 
@@ -393,7 +387,7 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const std::functi
   const env::EnvSpec spec = env::env_spec(o.env);
   const fs::path dir(o.out_dir);
   prepare_output(dir, true, o.overwrite);
-  const RunDirectoryLock lock(dir.string());
+  const io::RunDirectoryLock lock(dir.string());
   if (o.overwrite) fs::remove(dir / kStateFile);
   fs::create_directories(dir / "policies");
   const double medium_return = o.medium_return.value_or(spec.ref_max_score / 3.0);
@@ -417,8 +411,8 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   if (!fs::exists(path))
     throw Error(run_dir + ": no " + kStateFile +
                 " to resume from (not an edac collect train directory, or stopped before its first state was saved)");
-  const RunDirectoryLock lock(run_dir);
-  CheckedStateFile f(path, kCollectStateFormat, "collect state");
+  const io::RunDirectoryLock lock(run_dir);
+  io::CheckedStateFile f(path, kCollectStateFormat, "collect state");
 
   CollectTrainOptions o;
   double medium_return = 0;
@@ -469,7 +463,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   const int threads = threads_option > 0 ? threads_option : available_cores();
   ThreadPool pool(threads, nn::init_kernel_thread);
   algo::SacNLearner learner(learner_config(o, spec), pool);
-  load_learner_state(learner, f.file(), path);
+  io::load_learner_state(learner, f.file(), path);
 
   data::D4rlDataset rows;
   rows.rows = s.step;
@@ -480,7 +474,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   for (const BufferArray& a : kBufferArrays) {
     const std::string name = std::string("buffer.") + a.name;
     const auto n = static_cast<std::size_t>(s.step * a.row_width(rows));
-    const Tensor& t = f.file().at(name, path);
+    const io::Tensor& t = f.file().at(name, path);
     if (t.values.size() != n)
       throw Error(path + ": tensor '" + name + "' has " + std::to_string(t.values.size()) + " values, " +
                   std::to_string(s.step) + " steps of " + spec.name + " need " + std::to_string(n));
@@ -500,8 +494,8 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
     for (const auto& item : nlohmann::json::parse(f.meta("checkpoints"))) {
       CheckpointRecord rec;
       rec.step = item.at(0).get<std::int64_t>();
-      rec.eval_return = bits_double(item.at(1).get<std::string>(), path);
-      rec.normalized_score = bits_double(item.at(2).get<std::string>(), path);
+      rec.eval_return = io::bits_double(item.at(1).get<std::string>(), path);
+      rec.normalized_score = io::bits_double(item.at(2).get<std::string>(), path);
       rec.file = (dir / "policies" / policy_file_name(rec.step)).string();
       if (!fs::exists(rec.file)) throw Error(path + ": the checkpoint policy " + rec.file + " it records is missing");
       s.result.checkpoints.push_back(rec);
@@ -521,8 +515,8 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   fs::resize_file(dir / "training_log.jsonl", static_cast<std::uintmax_t>(s.log_bytes));
   fs::remove(dir / "collect.json");
   fs::remove(dir / "buffer.hdf5");
-  remove_temporary_files(dir.string());
-  remove_temporary_files((dir / "policies").string());
+  io::remove_temporary_files(dir.string());
+  io::remove_temporary_files((dir / "policies").string());
   for (const auto& entry : fs::directory_iterator(dir / "policies")) {
     long long step = 0;
     if (std::sscanf(entry.path().filename().c_str(), "step_%lld.safetensors", &step) == 1 && step > s.step)
@@ -541,8 +535,8 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
 
 CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
   const std::string env_name = env::resolve_env_name(o.env);
-  if (std::find(dataset_kinds().begin(), dataset_kinds().end(), o.kind) == dataset_kinds().end()) {
-    throw Error("unknown dataset kind '" + o.kind + "'; valid: " + join(dataset_kinds()));
+  if (std::find(data::dataset_kinds().begin(), data::dataset_kinds().end(), o.kind) == data::dataset_kinds().end()) {
+    throw Error("unknown dataset kind '" + o.kind + "'; valid: " + join(data::dataset_kinds()));
   }
   require(o.size >= 2, "--size must be at least 2");
   require(!o.out.empty(), "--out is required");
@@ -619,4 +613,4 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
   return result;
 }
 
-}  // namespace edac::run
+}  // namespace edac::collect

@@ -9,17 +9,17 @@
 #include <string>
 
 #include "nn/actor.h"
-#include "run/safetensors.h"
+#include "io/safetensors.h"
 
-namespace edac::run {
+namespace edac::policy {
 
-TensorFile actor_tensors(const nn::TanhGaussianActor<float>& actor, std::map<std::string, std::string> metadata = {});
+io::TensorFile actor_tensors(const nn::TanhGaussianActor<float>& actor, std::map<std::string, std::string> metadata = {});
 void save_actor(const std::string& path, const nn::TanhGaussianActor<float>& actor,
                 std::map<std::string, std::string> metadata = {});
 
 // Rebuilds the actor from its tensors; throws edac::Error naming the file and the tensor for
 // a missing tensor or a shape that does not match the metadata.
-nn::TanhGaussianActor<float> actor_from_tensors(const TensorFile& file, const std::string& path);
+nn::TanhGaussianActor<float> actor_from_tensors(const io::TensorFile& file, const std::string& path);
 nn::TanhGaussianActor<float> load_actor(const std::string& path, std::map<std::string, std::string>* metadata = nullptr);
 
-}  // namespace edac::run
+}  // namespace edac::policy
