@@ -85,12 +85,13 @@ add_library(edac_engine STATIC
   src/data/d4rl.cpp
   src/data/transitions.cpp
   src/data/minari.cpp
+  src/data/dataset.cpp
   src/env/environment.cpp
   src/env/half_cheetah.cpp
   src/env/hopper.cpp
   src/env/walker2d.cpp
   src/env/registry.cpp
-  src/env/evaluate.cpp
+  src/env/rollout.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/env_models.cpp
   src/io/safetensors.cpp
   src/io/run_lock.cpp

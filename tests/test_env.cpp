@@ -8,7 +8,7 @@
 
 #include "core/error.h"
 #include "env/environment.h"
-#include "env/evaluate.h"
+#include "env/rollout.h"
 #include "env/models.h"
 
 namespace edac {

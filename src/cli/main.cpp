@@ -18,9 +18,9 @@
 #include "bench/update_bench.h"
 #include "core/error.h"
 #include "env/environment.h"
-#include "env/evaluate.h"
+#include "env/rollout.h"
 #include "data/d4rl.h"
-#include "data/minari.h"
+#include "data/dataset.h"
 #include "collect/collect.h"
 #include "eval/actor_policy.h"
 #include "policy/actor_file.h"
@@ -247,8 +247,7 @@ struct DatasetOptions {
 
 // Loads and validates a dataset, against the named env or the one the file says it is for.
 edac::data::D4rlDataset load_checked(const DatasetOptions& o, std::optional<edac::env::EnvSpec>& spec) {
-  edac::data::D4rlDataset ds =
-      edac::data::is_minari(o.file) ? edac::data::read_minari(o.file) : edac::data::read_d4rl(o.file);
+  edac::data::D4rlDataset ds = edac::data::read_dataset(o.file);
   const std::string env_name = !o.env.empty() ? o.env : ds.env;
   std::optional<edac::data::ExpectedDims> expected;
   if (!env_name.empty()) {
@@ -271,8 +270,8 @@ int run_dataset_validate(const DatasetOptions& o) {
 int run_dataset_info(const DatasetOptions& o) {
   std::optional<edac::env::EnvSpec> spec;
   const auto ds = load_checked(o, spec);
-  const bool minari = ds.metadata.count("format") && ds.metadata.at("format") == "minari";
-  const auto transitions = minari ? edac::data::minari_transitions(ds) : edac::data::qlearning_dataset(ds);
+  const bool minari = edac::data::from_minari(ds);
+  const auto transitions = edac::data::training_transitions(ds);
   const auto episodes = edac::data::split_episodes(ds);
   const auto stats = edac::data::return_stats(episodes);
   long long terminals = 0, timeouts = 0;

@@ -13,7 +13,7 @@
 #include "data/d4rl.h"
 #include "data/transitions.h"
 #include "env/environment.h"
-#include "env/evaluate.h"
+#include "env/rollout.h"
 #include "nn/gemm.h"
 #include "eval/actor_policy.h"
 #include "policy/actor_file.h"
@@ -43,32 +43,15 @@ void mark(const env::StepResult& r, int steps_in_episode, int max_steps, bool& t
   terminal = r.terminated && !timeout;
 }
 
-// The rows of one episode of `policy` (nullptr: uniform random actions) from `seed`.
-data::DatasetBuilder run_episode(env::Environment& e, eval::ActorPolicy* policy, std::uint64_t seed) {
-  const env::EnvSpec& s = e.spec();
-  data::DatasetBuilder out(s.obs_dim, s.act_dim, s.nq, s.nv, s.max_episode_steps);
-  std::vector<double> obs = e.reset(seed), action(s.act_dim);
-  Rng random(seed, "random_actions");
-  if (policy) policy->reset(seed);
-  const double uniform_log_prob = -s.act_dim * std::log(s.action_high - s.action_low);
-  for (int t = 1;; ++t) {
-    double log_prob = uniform_log_prob;
-    if (policy) {
-      policy->act(obs, action);
-      log_prob = policy->last_log_prob();
-    } else {
-      for (auto& a : action) a = random.uniform(s.action_low, s.action_high);
-    }
-    const env::State before = e.state();
-    const env::StepResult r = e.step(action);
+// A step hook that appends each step to `rows` with D4RL's marking.
+env::StepHook record_rows(data::DatasetBuilder& rows, int max_episode_steps) {
+  return [&rows, max_episode_steps](const env::StepRecord& s) {
     bool terminal = false, timeout = false;
-    mark(r, t, s.max_episode_steps, terminal, timeout);
-    out.append(obs.data(), action.data(), r.reward, r.observation.data(), terminal, timeout, before.qpos.data(),
-                    before.qvel.data(), log_prob);
-    if (r.done()) break;
-    obs = r.observation;
-  }
-  return out;
+    mark(*s.result, s.t, max_episode_steps, terminal, timeout);
+    rows.append(s.observation.data(), s.action.data(), s.result->reward, s.result->observation.data(), terminal, timeout,
+                s.before->qpos.data(), s.before->qvel.data(), s.log_prob);
+    return true;
+  };
 }
 
 // A behaviour policy read once from its file, checked against the env.
@@ -93,22 +76,17 @@ BehaviourPolicy load_behaviour_policy(const std::string& path, const env::EnvSpe
 // rows do not depend on the number of env copies. policy nullptr: uniform random actions.
 data::DatasetBuilder collect_rows(const std::string& env_name, const BehaviourPolicy* policy, std::int64_t size,
                                   std::uint64_t seed, int num_envs) {
-  const int K = std::max(1, num_envs);
-  std::vector<std::unique_ptr<env::Environment>> envs;
-  std::vector<std::unique_ptr<eval::ActorPolicy>> policies;
-  for (int k = 0; k < K; ++k) {
-    envs.push_back(env::make_env(env_name));
-    if (policy) policies.push_back(std::make_unique<eval::ActorPolicy>(policy->actor, true));
-  }
-  const env::EnvSpec& s = envs[0]->spec();
+  const env::PolicyFactory factory = [policy](const env::EnvSpec& spec) -> std::unique_ptr<env::Policy> {
+    if (policy) return std::make_unique<eval::ActorPolicy>(policy->actor, true);
+    return std::make_unique<env::UniformPolicy>(spec, "random_actions");
+  };
+  env::EpisodeRunner runner(env_name, factory, std::max(1, num_envs), nn::init_kernel_thread);
+  const env::EnvSpec& s = runner.spec();
+  const int K = runner.num_envs();
   data::DatasetBuilder all(s.obs_dim, s.act_dim, s.nq, s.nv, size + s.max_episode_steps);
-  ThreadPool pool(K, nn::init_kernel_thread);
   for (int first = 0; all.rows() < size; first += K) {
-    std::vector<data::DatasetBuilder> batch(K, data::DatasetBuilder(s.obs_dim, s.act_dim, s.nq, s.nv));
-    pool.run(K, [&](std::size_t k, int worker) {
-      batch[k] = run_episode(*envs[worker], policy ? policies[worker].get() : nullptr,
-                             env::episode_seed(seed, first + static_cast<int>(k)));
-    });
+    std::vector<data::DatasetBuilder> batch(K, data::DatasetBuilder(s.obs_dim, s.act_dim, s.nq, s.nv, s.max_episode_steps));
+    runner.run(first, K, seed, [&](int j) { return record_rows(batch[j - first], s.max_episode_steps); });
     for (auto& ep : batch) {
       if (all.rows() >= size) break;
       const auto& d = ep.dataset();
@@ -232,6 +210,43 @@ void save_state(const fs::path& dir, const CollectTrainOptions& o, double medium
   io::write_safetensors((dir / kStateFile).string(), f);
 }
 
+// Online SAC's behaviour: uniform actions from the run's random_actions stream for the first
+// start_steps steps, then actions sampled from the learner's current actor with the run's
+// behaviour_noise stream. Both streams run across episodes (they are saved in the state file),
+// so reset() does not reseed them.
+class OnlineBehaviour final : public env::Policy {
+ public:
+  OnlineBehaviour(const nn::TanhGaussianActor<float>& actor, const env::EnvSpec& spec, int start_steps, Rng& random,
+                  Rng& noise)
+      : actor_(actor), spec_(spec), start_steps_(start_steps), random_(random), noise_(noise), ws_(actor, 1),
+        obs_(spec.obs_dim), act_(spec.act_dim), eps_(spec.act_dim) {}
+  // Steps done before the next episode starts.
+  void set_step(std::int64_t step) { step_ = step; }
+  void act(std::span<const double> observation, std::span<double> action) override {
+    if (++step_ <= start_steps_) {
+      for (auto& a : action) a = random_.uniform(spec_.action_low, spec_.action_high);
+      log_prob_ = env::UniformPolicy::box_log_prob(spec_);
+      return;
+    }
+    for (int i = 0; i < spec_.obs_dim; ++i) obs_[i] = static_cast<float>(observation[i]);
+    for (auto& x : eps_) x = static_cast<float>(noise_.normal());
+    float lp = 0;
+    nn::actor_sample(actor_, 1, obs_.data(), eps_.data(), ws_, act_.data(), spec_.act_dim, &lp);
+    for (int k = 0; k < spec_.act_dim; ++k) action[k] = act_[k];
+    log_prob_ = lp;
+  }
+  double log_prob() const override { return log_prob_; }
+
+ private:
+  const nn::TanhGaussianActor<float>& actor_;
+  const env::EnvSpec& spec_;
+  std::int64_t start_steps_, step_ = 0;
+  Rng &random_, &noise_;
+  nn::ActorWorkspace<float> ws_;
+  std::vector<float> obs_, act_, eps_;
+  double log_prob_ = 0;
+};
+
 // The training loop from state `s` (a fresh one: step 0) to options.steps, or to the first
 // episode end after `stop_requested` says so.
 CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_return, const fs::path& dir,
@@ -249,38 +264,19 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
     return s.seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   };
 
-  int t = 0;
-  std::vector<double> obs = e->reset(env::episode_seed(o.seed, s.episode)), action(spec.act_dim);
-  nn::ActorWorkspace<float> ws(learner.actor(), 1);
-  std::vector<float> obs_f(spec.obs_dim), act_f(spec.act_dim), eps(spec.act_dim);
-  const double uniform_log_prob = -spec.act_dim * std::log(2.0);
+  OnlineBehaviour behaviour(learner.actor(), spec, o.start_steps, s.random, s.noise);
+  std::int64_t step = s.step;
   std::int64_t next_state_step = (s.step / o.state_every + 1) * o.state_every;
-  for (std::int64_t step = s.step + 1; step <= o.steps; ++step) {
-    double log_prob = uniform_log_prob;
-    if (step <= o.start_steps) {
-      for (auto& a : action) a = s.random.uniform(-1.0, 1.0);
-    } else {
-      for (int i = 0; i < spec.obs_dim; ++i) obs_f[i] = static_cast<float>(obs[i]);
-      for (auto& x : eps) x = static_cast<float>(s.noise.normal());
-      float lp = 0;
-      nn::actor_sample(learner.actor(), 1, obs_f.data(), eps.data(), ws, act_f.data(), spec.act_dim, &lp);
-      for (int k = 0; k < spec.act_dim; ++k) action[k] = act_f[k];
-      log_prob = lp;
-    }
-    const env::State before = e->state();
-    const env::StepResult r = e->step(action);
-    ++t;
+  bool stop = false;
+  // One env step: into the buffer, one update, and at the episode's end the state file.
+  const env::StepHook on_step = [&](const env::StepRecord& r) {
+    ++step;
     bool terminal = false, timeout = false;
-    mark(r, t, spec.max_episode_steps, terminal, timeout);
-    buffer.append(obs.data(), action.data(), r.reward, r.observation.data(), terminal, timeout, before.qpos.data(),
-                  before.qvel.data(), log_prob);
-    const bool episode_ended = r.done();
-    if (episode_ended) {
-      obs = e->reset(env::episode_seed(o.seed, ++s.episode));
-      t = 0;
-    } else {
-      obs = r.observation;
-    }
+    mark(*r.result, r.t, spec.max_episode_steps, terminal, timeout);
+    buffer.append(r.observation.data(), r.action.data(), r.result->reward, r.result->observation.data(), terminal,
+                  timeout, r.before->qpos.data(), r.before->qvel.data(), r.log_prob);
+    const bool episode_ended = r.result->done();
+    if (episode_ended) ++s.episode;
 
     if (step >= o.start_steps && buffer.rows() >= 1) {
       buffer.sample(s.sampler, o.batch_size, batch, o.buffer_size);
@@ -321,19 +317,24 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
     }
 
     if (episode_ended) {
-      const bool stop = stop_requested && stop_requested();
+      stop = stop_requested && stop_requested();
       if (step >= next_state_step || stop) {
         s.step = step;
         save_state(dir, o, medium_return, learner, buffer, s, seconds_so_far());
         next_state_step = (step / o.state_every + 1) * o.state_every;
       }
-      if (stop && step < o.steps) {
-        result.interrupted = true;
-        result.steps_done = step;
-        result.seconds = seconds_so_far();
-        return result;
-      }
     }
+    return step < o.steps && !stop;
+  };
+  while (step < o.steps && !stop) {
+    behaviour.set_step(step);
+    env::rollout(*e, behaviour, env::episode_seed(o.seed, s.episode), on_step);
+  }
+  if (stop && step < o.steps) {
+    result.interrupted = true;
+    result.steps_done = step;
+    result.seconds = seconds_so_far();
+    return result;
   }
   result.steps_done = o.steps;
   result.seconds = seconds_so_far();

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "core/rng.h"
-#include "env/evaluate.h"
+#include "env/rollout.h"
 #include "nn/actor.h"
 
 namespace edac::eval {
@@ -18,7 +18,7 @@ class ActorPolicy final : public env::Policy {
   void reset(std::uint64_t episode_seed) override;
   void act(std::span<const double> observation, std::span<double> action) override;
   // log π of the last sampled action (0 for the deterministic policy).
-  double last_log_prob() const { return last_log_prob_; }
+  double log_prob() const override { return last_log_prob_; }
 
  private:
   nn::TanhGaussianActor<float> actor_;

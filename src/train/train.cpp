@@ -20,7 +20,7 @@
 #include "core/text.h"
 #include "core/thread_pool.h"
 #include "data/d4rl.h"
-#include "data/minari.h"
+#include "data/dataset.h"
 #include "env/environment.h"
 #include "nn/gemm.h"
 #include "collect/collect.h"
@@ -71,8 +71,7 @@ struct PreparedData {
 PreparedData prepare_data(const TrainConfig& c, const env::EnvSpec& spec) {
   PreparedData p;
   p.path = resolve_dataset_path(c);
-  const bool minari = data::is_minari(p.path);
-  const data::D4rlDataset ds = minari ? data::read_minari(p.path) : data::read_d4rl(p.path);
+  const data::D4rlDataset ds = data::read_dataset(p.path);
   if (!ds.env.empty()) {
     std::string dataset_env;
     try {
@@ -90,7 +89,7 @@ PreparedData prepare_data(const TrainConfig& c, const env::EnvSpec& spec) {
     throw Error(std::string(e.what()) + " (env " + spec.name + ": " + std::to_string(spec.obs_dim) +
                 "-d observations, " + std::to_string(spec.act_dim) + "-d actions)");
   }
-  p.transitions = minari ? data::minari_transitions(ds) : data::qlearning_dataset(ds, false, spec.max_episode_steps);
+  p.transitions = data::training_transitions(ds, spec.max_episode_steps);
   data::TransitionSet& t = p.transitions;
   if (t.size < c.batch_size)
     throw Error(p.path + ": " + std::to_string(t.size) + " transitions, fewer than batch_size " +
