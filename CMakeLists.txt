@@ -79,7 +79,10 @@ add_library(edac_engine STATIC
   src/nn/critic_ensemble.cpp
   src/nn/adam.cpp
   src/algo/reduction.cpp
+  src/algo/learner_settings.cpp
+  src/algo/registry.cpp
   src/algo/sac_n.cpp
+  src/algo/sac_n_learner.cpp
   src/algo/bc.cpp
   src/algo/cql.cpp
   src/data/d4rl.cpp
@@ -138,6 +141,7 @@ add_executable(edac_tests
   tests/test_collect.cpp
   tests/test_policy_api.cpp
   tests/test_train.cpp
+  tests/test_registry.cpp
 )
 target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_tests PRIVATE edac_engine GTest::gtest)

@@ -1,5 +1,7 @@
 #include "algo/bc.h"
 
+#include "algo/registry.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -67,6 +69,30 @@ void BehaviourCloning::visit_state(StateVisitor& v) {
   v.tensor("actor", actor_.params);
   visit_adam(v, "optim.actor", adam_);
   v.counter("step", step_);
+}
+
+LearnerEntry bc_entry() {
+  LearnerEntry e;
+  e.name = "bc";
+  e.summary = "Behaviour cloning: the tanh-Gaussian actor fitted to the dataset's actions";
+  e.keys = {"batch_size", "actor_learning_rate", "max_action", "hidden_dim", "num_hidden_layers"};
+  e.make = [](const LearnerSettings& c, const LearnerContext& context, ThreadPool&) -> std::unique_ptr<Learner> {
+    BcConfig b;
+    b.obs_dim = context.obs_dim;
+    b.act_dim = context.act_dim;
+    b.actor_hidden = std::vector<int>(c.num_hidden_layers, c.hidden_dim);
+    b.batch_size = c.batch_size;
+    b.actor_learning_rate = c.actor_learning_rate;
+    b.max_action = c.max_action;
+    b.seed = context.seed;
+    return std::make_unique<BehaviourCloning>(b);
+  };
+  e.estimated_bytes = [](const LearnerSettings& c, const LearnerContext& context) {
+    const double width = c.hidden_dim;
+    return network_bytes(1, mlp_parameter_count(context.obs_dim, width, c.num_hidden_layers, 2.0 * context.act_dim),
+                         c.batch_size, c.num_hidden_layers, width);
+  };
+  return e;
 }
 
 }  // namespace edac::algo

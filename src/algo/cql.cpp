@@ -1,5 +1,7 @@
 #include "algo/cql.h"
 
+#include "algo/registry.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -321,6 +323,58 @@ void Cql::visit_state(StateVisitor& v) {
   v.scalar("log_alpha", log_alpha_);
   v.counter("step", step_);
   v.rng("rng.policy_noise", noise_rng_);
+}
+
+namespace {
+
+std::unique_ptr<Learner> make_cql(const LearnerSettings& c, const LearnerContext& context, ThreadPool& pool) {
+  CqlConfig q;
+  q.obs_dim = context.obs_dim;
+  q.act_dim = context.act_dim;
+  q.actor_hidden = std::vector<int>(c.num_hidden_layers, c.hidden_dim);
+  q.critic_hidden = std::vector<int>(c.q_n_hidden_layers, c.hidden_dim);
+  q.batch_size = c.batch_size;
+  q.gamma = c.gamma;
+  q.tau = c.tau;
+  q.actor_learning_rate = c.actor_learning_rate;
+  q.critic_learning_rate = c.critic_learning_rate;
+  q.alpha_learning_rate = c.alpha_learning_rate;
+  q.max_action = c.max_action;
+  q.automatic_entropy_tuning = c.temperature != "fixed";
+  q.alpha = c.alpha;
+  q.target_entropy = c.target_entropy;
+  q.backup_entropy = c.backup_entropy;
+  q.cql_n_actions = c.cql_n_actions;
+  q.cql_temp = c.cql_temp;
+  q.cql_alpha = c.cql_alpha;
+  q.cql_importance_sample = c.cql_importance_sample;
+  q.cql_clip_diff_min = c.cql_clip_diff_min;
+  q.cql_clip_diff_max = c.cql_clip_diff_max;
+  q.orthogonal_init = c.orthogonal_init;
+  q.seed = context.seed;
+  return std::make_unique<Cql>(q, pool);
+}
+
+}  // namespace
+
+LearnerEntry cql_entry() {
+  LearnerEntry e;
+  e.name = "cql";
+  e.summary = "CQL as CORL runs it on Gym-MuJoCo: two critics and the conservative logsumexp penalty";
+  e.keys = {"batch_size", "actor_learning_rate", "critic_learning_rate", "alpha_learning_rate", "gamma", "tau",
+            "max_action", "hidden_dim", "num_hidden_layers", "temperature", "alpha", "target_entropy", "cql_n_actions",
+            "cql_temp", "cql_alpha", "cql_importance_sample", "cql_clip_diff_min", "cql_clip_diff_max",
+            "backup_entropy", "orthogonal_init", "q_n_hidden_layers"};
+  e.make = make_cql;
+  // The actor, and two critics that see the data and 3 × cql_n_actions sampled actions a row.
+  e.estimated_bytes = [](const LearnerSettings& c, const LearnerContext& context) {
+    const double B = c.batch_size, width = c.hidden_dim;
+    const double actor = mlp_parameter_count(context.obs_dim, width, c.num_hidden_layers, 2.0 * context.act_dim);
+    const double critic = mlp_parameter_count(context.obs_dim + context.act_dim, width, c.q_n_hidden_layers, 1);
+    return network_bytes(1, actor, B, c.num_hidden_layers, width) +
+           network_bytes(2, critic, B * (1 + 3.0 * c.cql_n_actions), c.q_n_hidden_layers, width);
+  };
+  return e;
 }
 
 }  // namespace edac::algo

@@ -580,29 +580,4 @@ UpdateStats SacN<T>::update_corl(const Batch<T>& batch, const UpdateNoise<T>& no
 template class SacN<float>;
 template class SacN<double>;
 
-UpdateMetrics to_metrics(const UpdateStats& s) {
-  return {{"critic_loss", s.critic_loss}, {"diversity_loss", s.diversity_loss}, {"mean_cosine", s.mean_cosine},
-          {"actor_loss", s.actor_loss},   {"alpha_loss", s.alpha_loss},         {"alpha", s.alpha},
-          {"entropy", s.entropy},         {"q_mean", s.q_mean},                 {"q_std", s.q_std},
-          {"q_min", s.q_min},             {"target_mean", s.target_mean}};
-}
-
-UpdateMetrics SacNLearner::update(const Batch<float>& batch) { return to_metrics(sac_.update(batch)); }
-
-void SacNLearner::visit_state(StateVisitor& v) {
-  v.tensor("actor", sac_.actor().params);
-  v.tensor("critics", sac_.critics().params);
-  v.tensor("target_critics", sac_.target_critics().params);
-  visit_adam(v, "optim.actor", sac_.actor_optimizer());
-  visit_adam(v, "optim.critics", sac_.critic_optimizer());
-  visit_adam(v, "optim.log_alpha", sac_.alpha_optimizer());
-  float log_alpha = sac_.log_alpha();
-  v.scalar("log_alpha", log_alpha);
-  sac_.set_log_alpha(log_alpha);
-  long long step = sac_.step();
-  v.counter("step", step);
-  sac_.set_step(step);
-  v.rng("rng.policy_noise", sac_.noise_rng());
-}
-
 }  // namespace edac::algo

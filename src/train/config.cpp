@@ -13,7 +13,7 @@
 #include <sstream>
 #include <variant>
 
-#include "algo/reduction.h"
+#include "algo/registry.h"
 #include "core/error.h"
 #include "core/text.h"
 
@@ -27,43 +27,26 @@ using Field = std::variant<int TrainConfig::*, long long TrainConfig::*, double 
 struct Option {
   const char* name;
   Field field;
-  const char* help;
+  std::string help;
 };
 
-// The table: every key a config file or an override may set.
+// The table: every key a config file or an override may set. The learner's keys sit between
+// the run's, in the order config.yaml has always listed them (the fingerprint hashes that order).
+Field as_config_field(const algo::SettingField& f) {
+  return std::visit([](auto member) -> Field { return member; }, f);
+}
+
 const std::vector<Option>& options() {
-  static const std::vector<Option> table = {
-      {"algorithm", &TrainConfig::algorithm, "Learner: edac, sac-n, cql or bc"},
-      {"env_name", &TrainConfig::env_name, "D4RL task, e.g. hopper-medium-v2 (names the dataset and the eval env)"},
-      {"dataset", &TrainConfig::dataset, "Dataset file (D4RL HDF5 or Minari); empty: resolve env_name in data_dir"},
-      {"data_dir", &TrainConfig::data_dir, "Where task names are looked up; empty: ~/.d4rl/datasets then ~/.edac/datasets"},
-      {"run_dir", &TrainConfig::run_dir, "Run directory; empty: runs/<algorithm>-<task>-seed<train_seed>"},
-      {"num_critics", &TrainConfig::num_critics, "Ensemble size N (SAC-N/EDAC)"},
-      {"eta", &TrainConfig::eta, "EDAC gradient-diversity weight; empty: 1 for edac, 0 for sac-n (which needs 0)"},
-      {"batch_size", &TrainConfig::batch_size, "Transitions per update"},
-      {"actor_learning_rate", &TrainConfig::actor_learning_rate, "Adam learning rate of the actor"},
-      {"critic_learning_rate", &TrainConfig::critic_learning_rate, "Adam learning rate of the critics"},
-      {"alpha_learning_rate", &TrainConfig::alpha_learning_rate, "Adam learning rate of log alpha"},
-      {"gamma", &TrainConfig::gamma, "Discount"},
-      {"tau", &TrainConfig::tau, "Polyak rate of the target critics"},
-      {"max_action", &TrainConfig::max_action, "Action bound (actions are max_action * tanh)"},
-      {"hidden_dim", &TrainConfig::hidden_dim, "Width of every hidden layer"},
-      {"num_hidden_layers", &TrainConfig::num_hidden_layers, "Hidden layers of the actor and the SAC-N/EDAC critics"},
-      {"reduction", &TrainConfig::reduction, "Ensemble reduction: min, mean, mean-K, median, softmin-T"},
-      {"temperature", &TrainConfig::temperature, "Temperature: learned, fixed or learned-with-floor"},
-      {"alpha", &TrainConfig::alpha, "Initial temperature (learned) or its value (fixed)"},
-      {"alpha_min", &TrainConfig::alpha_min, "Temperature floor for learned-with-floor"},
-      {"target_entropy", &TrainConfig::target_entropy, "Entropy target of the temperature loss; empty: -|A|"},
-      {"update_order", &TrainConfig::update_order, "SAC-N/EDAC update order: official (snu-mllab) or corl"},
-      {"cql_n_actions", &TrainConfig::cql_n_actions, "CQL: sampled actions per group in the penalty"},
-      {"cql_temp", &TrainConfig::cql_temp, "CQL: logsumexp temperature"},
-      {"cql_alpha", &TrainConfig::cql_alpha, "CQL: weight of the conservative penalty"},
-      {"cql_importance_sample", &TrainConfig::cql_importance_sample, "CQL: importance-sampled logsumexp"},
-      {"cql_clip_diff_min", &TrainConfig::cql_clip_diff_min, "CQL: lower clip of the penalty gap"},
-      {"cql_clip_diff_max", &TrainConfig::cql_clip_diff_max, "CQL: upper clip of the penalty gap"},
-      {"backup_entropy", &TrainConfig::backup_entropy, "CQL: subtract alpha log pi in the target"},
-      {"orthogonal_init", &TrainConfig::orthogonal_init, "CQL: orthogonal critic initialisation"},
-      {"q_n_hidden_layers", &TrainConfig::q_n_hidden_layers, "CQL: hidden layers of each critic"},
+  static const std::vector<Option> table = [] {
+    std::vector<Option> t = {
+        {"algorithm", &TrainConfig::algorithm, "Learner: " + join(algo::learner_names())},
+        {"env_name", &TrainConfig::env_name, "D4RL task, e.g. hopper-medium-v2 (names the dataset and the eval env)"},
+        {"dataset", &TrainConfig::dataset, "Dataset file (D4RL HDF5 or Minari); empty: resolve env_name in data_dir"},
+        {"data_dir", &TrainConfig::data_dir, "Where task names are looked up; empty: ~/.d4rl/datasets then ~/.edac/datasets"},
+        {"run_dir", &TrainConfig::run_dir, "Run directory; empty: runs/<algorithm>-<task>-seed<train_seed>"},
+    };
+    for (const auto& k : algo::learner_keys()) t.push_back({k.name, as_config_field(k.field), k.help});
+    const std::vector<Option> run_keys = {
       {"normalize", &TrainConfig::normalize, "Normalise observations by the dataset's mean and std"},
       {"normalize_reward", &TrainConfig::normalize_reward, "Scale rewards by 1000 / (max - min episode return)"},
       {"reward_scale", &TrainConfig::reward_scale, "Reward multiplier (after normalize_reward)"},
@@ -80,7 +63,10 @@ const std::vector<Option>& options() {
       {"checkpoint_every", &TrainConfig::checkpoint_every, "Checkpoint every k epochs (and on SIGINT/SIGTERM)"},
       {"keep_checkpoints", &TrainConfig::keep_checkpoints, "Checkpoints kept, newest first, besides the best"},
       {"progress", &TrainConfig::progress, "Progress display: auto, bar, lines or none"},
-  };
+    };
+    t.insert(t.end(), run_keys.begin(), run_keys.end());
+    return t;
+  }();
   return table;
 }
 
@@ -441,11 +427,14 @@ std::vector<std::pair<std::string, std::string>> parse_override_args(const std::
 }
 
 void resolve_defaults(TrainConfig& c) {
-  if (!c.eta) c.eta = c.algorithm == "edac" ? 1.0 : 0.0;
+  const algo::LearnerEntry& learner = algo::find_learner(c.algorithm);
+  if (learner.resolve_defaults) learner.resolve_defaults(c);
+  // A learner that does not read eta gets 0, as config.yaml has always written it (an empty
+  // value would change the fingerprint of every existing cql and bc run).
+  if (!c.eta) c.eta = 0.0;
 }
 
 void validate(const TrainConfig& c, const ConfigOrigins& origins) {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   // "<where it was set>: <key> = <value> <what is wrong>"; a key nobody set is at its default.
   auto where = [&](const std::string& key) {
     const auto o = origins.find(key);
@@ -463,42 +452,19 @@ void validate(const TrainConfig& c, const ConfigOrigins& origins) {
     if (!origins.count(key)) shown += " (the default)";
     throw Error(where(key) + ": " + key + " = " + shown + " " + what);
   };
-  check(c.algorithm == "edac" || c.algorithm == "sac-n" || c.algorithm == "cql" || c.algorithm == "bc", "algorithm",
-        "must be edac, sac-n, cql or bc");
+  const std::vector<std::string> learners = algo::learner_names();
+  check(std::find(learners.begin(), learners.end(), c.algorithm) != learners.end(), "algorithm",
+        "must be " + join(std::vector<std::string>(learners.begin(), learners.end() - 1)) + " or " + learners.back());
   check(!c.env_name.empty(), "env_name", "must name a task, e.g. halfcheetah-medium-v2");
-  check(c.num_critics >= 1 && c.num_critics <= 10000, "num_critics", "must be in [1, 10000]");
-  check(!c.eta || (std::isfinite(*c.eta) && *c.eta >= 0), "eta", "must be ≥ 0");
-  check(c.algorithm != "sac-n" || !c.eta || *c.eta == 0, "eta",
-        "must be 0 for sac-n (SAC-N is EDAC with eta = 0); use algorithm edac for eta > 0");
-  check(c.algorithm != "edac" || c.num_critics >= 2 || c.eta.value_or(1.0) == 0, "num_critics",
-        "must be at least 2 for EDAC with eta > 0 (the diversity term compares critics)");
-  check(c.batch_size >= 1 && c.batch_size <= (1 << 20), "batch_size", "must be in [1, 1048576]");
-  check(positive(c.actor_learning_rate), "actor_learning_rate", "must be > 0");
-  check(positive(c.critic_learning_rate), "critic_learning_rate", "must be > 0");
-  check(positive(c.alpha_learning_rate), "alpha_learning_rate", "must be > 0");
-  check(std::isfinite(c.gamma) && c.gamma >= 0 && c.gamma <= 1, "gamma", "must be in [0, 1]");
-  check(std::isfinite(c.tau) && c.tau >= 0 && c.tau <= 1, "tau", "must be in [0, 1]");
-  check(positive(c.max_action), "max_action", "must be > 0");
-  check(c.hidden_dim >= 1 && c.hidden_dim <= 65536, "hidden_dim", "must be in [1, 65536]");
-  check(c.num_hidden_layers >= 1 && c.num_hidden_layers <= 64, "num_hidden_layers", "must be in [1, 64]");
-  check(c.q_n_hidden_layers >= 1 && c.q_n_hidden_layers <= 64, "q_n_hidden_layers", "must be in [1, 64]");
-  try {
-    algo::parse_reduction(c.reduction);
-  } catch (const Error& e) {
-    throw Error(where("reduction") + ": reduction: " + e.what());
-  }
-  check(c.temperature == "learned" || c.temperature == "fixed" || c.temperature == "learned-with-floor", "temperature",
-        "must be learned, fixed or learned-with-floor");
-  check(positive(c.alpha), "alpha", "must be > 0");
-  check(c.temperature != "learned-with-floor" || positive(c.alpha_min), "alpha_min",
-        "must be > 0 with temperature learned-with-floor");
-  check(!c.target_entropy || std::isfinite(*c.target_entropy), "target_entropy", "must be finite");
-  check(c.update_order == "official" || c.update_order == "corl", "update_order", "must be official or corl");
-  check(c.cql_n_actions >= 1 && c.cql_n_actions <= 1000, "cql_n_actions", "must be in [1, 1000]");
-  check(positive(c.cql_temp), "cql_temp", "must be > 0");
-  check(std::isfinite(c.cql_alpha) && c.cql_alpha >= 0, "cql_alpha", "must be ≥ 0");
-  check(c.cql_clip_diff_min < c.cql_clip_diff_max, "cql_clip_diff_min",
-        "must be below cql_clip_diff_max (" + format_real(c.cql_clip_diff_max) + ")");
+  // The learner keys' own checks, then the learner's.
+  auto report = [&](const std::optional<algo::SettingProblem>& problem) {
+    if (!problem) return;
+    if (!problem->shows_value) throw Error(where(problem->key) + ": " + problem->what);
+    check(false, problem->key, problem->what);
+  };
+  for (const auto& key : algo::learner_keys()) report(key.check(c));
+  const algo::LearnerEntry& learner = algo::find_learner(c.algorithm);
+  if (learner.validate) report(learner.validate(c));
   check(std::isfinite(c.reward_scale), "reward_scale", "must be finite");
   check(std::isfinite(c.reward_bias), "reward_bias", "must be finite");
   check(c.buffer_size >= 0, "buffer_size", "must be ≥ 0");

@@ -10,45 +10,19 @@
 #include <string>
 #include <vector>
 
+#include "algo/learner_settings.h"
+
 namespace edac::train {
 
-struct TrainConfig {
+// The learner's keys come from algo::LearnerSettings (declared with their checks in
+// algo/learner_settings.cpp); the run's own keys are here.
+struct TrainConfig : algo::LearnerSettings {
   // What to train on.
-  std::string algorithm = "edac";  // edac, sac-n, cql, bc
+  std::string algorithm = "edac";  // a registered learner (algo/registry.h)
   std::string env_name = "halfcheetah-medium-v2";  // the D4RL task; its env is evaluated
   std::string dataset;   // a D4RL/Minari file; empty: env_name resolved in data_dir
   std::string data_dir;  // empty: ~/.d4rl/datasets, then ~/.edac/datasets
   std::string run_dir;   // empty: runs/<algorithm>-<task>-seed<train_seed>
-
-  // Learner (SAC-N / EDAC; CQL and BC use the parts that apply).
-  int num_critics = 10;
-  std::optional<double> eta;  // empty: 1 for edac, 0 for sac-n (resolve_defaults)
-  int batch_size = 256;
-  double actor_learning_rate = 3e-4;
-  double critic_learning_rate = 3e-4;
-  double alpha_learning_rate = 3e-4;
-  double gamma = 0.99;
-  double tau = 5e-3;
-  double max_action = 1.0;
-  int hidden_dim = 256;
-  int num_hidden_layers = 3;  // actor and SAC-N/EDAC critics
-  std::string reduction = "min";
-  std::string temperature = "learned";  // learned, fixed, learned-with-floor
-  double alpha = 1.0;                   // initial (learned) or fixed temperature
-  double alpha_min = 0.0;               // floor for learned-with-floor
-  std::optional<double> target_entropy;  // default −|A|
-  std::string update_order = "official";  // official, corl
-
-  // CQL (CORL's names and MuJoCo defaults).
-  int cql_n_actions = 10;
-  double cql_temp = 1.0;
-  double cql_alpha = 10.0;
-  bool cql_importance_sample = true;
-  double cql_clip_diff_min = -std::numeric_limits<double>::infinity();
-  double cql_clip_diff_max = std::numeric_limits<double>::infinity();
-  bool backup_entropy = false;
-  bool orthogonal_init = true;
-  int q_n_hidden_layers = 3;
 
   // Data.
   bool normalize = false;         // observations to zero mean, unit std (CQL and BC in CORL)
@@ -106,7 +80,7 @@ void apply_override(TrainConfig& config, const std::string& key, const std::stri
 // value means true. Throws edac::Error naming a malformed argument.
 std::vector<std::pair<std::string, std::string>> parse_override_args(const std::vector<std::string>& args);
 
-// Fills what depends on other keys (eta from the algorithm). Called before a run starts, so
+// Fills what depends on other keys (the learner's defaults, e.g. eta from the algorithm). Called before a run starts, so
 // config.yaml holds the values used.
 void resolve_defaults(TrainConfig& config);
 

@@ -13,9 +13,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
-#include "algo/bc.h"
-#include "algo/cql.h"
-#include "algo/sac_n.h"
+#include "algo/registry.h"
 #include "core/error.h"
 #include "core/text.h"
 #include "core/thread_pool.h"
@@ -142,33 +140,6 @@ PreparedData prepare_data(const TrainConfig& c, const env::EnvSpec& spec) {
   return p;
 }
 
-std::vector<int> hidden_layers(int width, int layers) { return std::vector<int>(layers, width); }
-
-// The memory a learner of this config takes, estimated before it is built, so that a config
-// no machine can hold is refused with its size rather than failing in an allocation (or being
-// killed by the kernel) after the run directory is made. The factors are measured with
-// `edac bench update` (peak RSS for N = 10..200, hidden 256..1024, batch 256..2048): about six
-// copies of the parameters (weights, targets, gradients, two Adam moments, scratch) and three
-// activation buffers per member and batch row; the estimate runs 5-20 % over the measured peak.
-double estimated_learner_bytes(const TrainConfig& c, const env::EnvSpec& spec) {
-  auto mlp_params = [](double in, double width, double layers, double out) {
-    return (in + 1) * width + (layers - 1) * (width + 1) * width + (width + 1) * out;
-  };
-  auto network_bytes = [&](double members, double params, double rows, double layers) {
-    return 4.0 * members * (6.0 * params + 3.0 * rows * layers * c.hidden_dim);
-  };
-  const double B = c.batch_size, width = c.hidden_dim;
-  double bytes = network_bytes(1, mlp_params(spec.obs_dim, width, c.num_hidden_layers, 2.0 * spec.act_dim), B,
-                               c.num_hidden_layers);
-  const double critic_in = spec.obs_dim + spec.act_dim;
-  if (c.algorithm == "edac" || c.algorithm == "sac-n")
-    bytes += network_bytes(c.num_critics, mlp_params(critic_in, width, c.num_hidden_layers, 1), B, c.num_hidden_layers);
-  else if (c.algorithm == "cql")  // two critics, on the data and 3 × cql_n_actions sampled actions a row
-    bytes += network_bytes(2, mlp_params(critic_in, width, c.q_n_hidden_layers, 1), B * (1 + 3.0 * c.cql_n_actions),
-                           c.q_n_hidden_layers);
-  return bytes;
-}
-
 // Physical memory, or the cgroup's limit when lower (a container, a cluster job).
 double available_memory_bytes() {
   double bytes = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
@@ -184,76 +155,20 @@ std::string format_gib(double bytes) {
   return text;
 }
 
+algo::LearnerContext learner_context(const TrainConfig& c, const env::EnvSpec& spec) {
+  return {spec.obs_dim, spec.act_dim, static_cast<std::uint64_t>(c.train_seed)};
+}
+
+// A config no machine can hold is refused with its size, before the run directory is made,
+// rather than failing in an allocation (or being killed by the kernel) later.
 void check_memory(const TrainConfig& c, const env::EnvSpec& spec) {
-  const double needed = estimated_learner_bytes(c, spec), available = available_memory_bytes();
+  const double needed = algo::find_learner(c.algorithm).estimated_bytes(c, learner_context(c, spec));
+  const double available = available_memory_bytes();
   if (needed > available)
     throw Error("config: " + c.algorithm + " with num_critics " + std::to_string(c.num_critics) + ", hidden_dim " +
                 std::to_string(c.hidden_dim) + " and batch_size " + std::to_string(c.batch_size) + " needs about " +
                 format_gib(needed) + " of memory; this machine has " + format_gib(available) +
                 " (lower num_critics, hidden_dim or batch_size)");
-}
-
-std::unique_ptr<algo::Learner> make_learner(const TrainConfig& c, const env::EnvSpec& spec, ThreadPool& pool) {
-  const auto seed = static_cast<std::uint64_t>(c.train_seed);
-  if (c.algorithm == "edac" || c.algorithm == "sac-n") {
-    algo::SacNConfig s;
-    s.obs_dim = spec.obs_dim;
-    s.act_dim = spec.act_dim;
-    s.num_critics = c.num_critics;
-    s.eta = c.algorithm == "sac-n" ? 0.0 : c.eta.value_or(1.0);
-    s.critic_hidden = s.actor_hidden = hidden_layers(c.hidden_dim, c.num_hidden_layers);
-    s.batch_size = c.batch_size;
-    s.gamma = c.gamma;
-    s.tau = c.tau;
-    s.actor_learning_rate = c.actor_learning_rate;
-    s.critic_learning_rate = c.critic_learning_rate;
-    s.alpha_learning_rate = c.alpha_learning_rate;
-    s.max_action = c.max_action;
-    s.reduction = c.reduction;
-    s.temperature = algo::parse_temperature_mode(c.temperature);
-    s.alpha = c.alpha;
-    s.alpha_min = c.alpha_min;
-    s.target_entropy = c.target_entropy;
-    s.order = algo::parse_update_order(c.update_order);
-    s.seed = seed;
-    return std::make_unique<algo::SacNLearner>(s, pool);
-  }
-  if (c.algorithm == "cql") {
-    algo::CqlConfig q;
-    q.obs_dim = spec.obs_dim;
-    q.act_dim = spec.act_dim;
-    q.actor_hidden = hidden_layers(c.hidden_dim, c.num_hidden_layers);
-    q.critic_hidden = hidden_layers(c.hidden_dim, c.q_n_hidden_layers);
-    q.batch_size = c.batch_size;
-    q.gamma = c.gamma;
-    q.tau = c.tau;
-    q.actor_learning_rate = c.actor_learning_rate;
-    q.critic_learning_rate = c.critic_learning_rate;
-    q.alpha_learning_rate = c.alpha_learning_rate;
-    q.max_action = c.max_action;
-    q.automatic_entropy_tuning = c.temperature != "fixed";
-    q.alpha = c.alpha;
-    q.target_entropy = c.target_entropy;
-    q.backup_entropy = c.backup_entropy;
-    q.cql_n_actions = c.cql_n_actions;
-    q.cql_temp = c.cql_temp;
-    q.cql_alpha = c.cql_alpha;
-    q.cql_importance_sample = c.cql_importance_sample;
-    q.cql_clip_diff_min = c.cql_clip_diff_min;
-    q.cql_clip_diff_max = c.cql_clip_diff_max;
-    q.orthogonal_init = c.orthogonal_init;
-    q.seed = seed;
-    return std::make_unique<algo::Cql>(q, pool);
-  }
-  algo::BcConfig b;
-  b.obs_dim = spec.obs_dim;
-  b.act_dim = spec.act_dim;
-  b.actor_hidden = hidden_layers(c.hidden_dim, c.num_hidden_layers);
-  b.batch_size = c.batch_size;
-  b.actor_learning_rate = c.actor_learning_rate;
-  b.max_action = c.max_action;
-  b.seed = seed;
-  return std::make_unique<algo::BehaviourCloning>(b);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -506,7 +421,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   const int threads = c.threads > 0 ? c.threads : available_cores();
   const int eval_envs = c.eval_envs > 0 ? c.eval_envs : threads;
   ThreadPool pool(threads, nn::init_kernel_thread);
-  std::unique_ptr<algo::Learner> learner = make_learner(c, spec, pool);
+  std::unique_ptr<algo::Learner> learner = algo::find_learner(c.algorithm).make(c, learner_context(c, spec), pool);
   const std::int64_t transitions = data.transitions.size;
   data::ReplayBuffer buffer(std::move(data.transitions));  // the only copy from here on
 
