@@ -53,8 +53,9 @@ Environment::Environment(EnvSpec spec, const char* model_xml, const char* model_
   data_ = mj_makeData(model_);
   if (model_->nq != spec_.nq || model_->nv != spec_.nv || model_->nu != spec_.act_dim)
     throw Error("model " + std::string(model_file_name) + " has unexpected dimensions");
-  spec_.timestep = model_->opt.timestep;
-  spec_.dt = spec_.timestep * spec_.frame_skip;
+  if (model_->opt.timestep != spec_.timestep)
+    throw Error("model " + std::string(model_file_name) + " has timestep " + std::to_string(model_->opt.timestep) +
+                ", its spec says " + std::to_string(spec_.timestep));
   clipped_action_.assign(spec_.act_dim, 0.0);
 }
 

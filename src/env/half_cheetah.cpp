@@ -17,6 +17,8 @@ EnvSpec half_cheetah_spec() {
   s.nq = 9;
   s.nv = 9;
   s.frame_skip = 5;
+  s.timestep = 0.01;  // the model's <option timestep>; the constructor checks they agree
+  s.dt = s.timestep * s.frame_skip;
   s.ref_min_score = -280.178953;
   s.ref_max_score = 12135.0;
   s.ctrl_cost_weight = 0.1;
@@ -43,6 +45,8 @@ class HalfCheetah final : public Environment {
 
 }  // namespace
 
-std::unique_ptr<Environment> make_half_cheetah() { return std::make_unique<HalfCheetah>(); }
+EnvEntry half_cheetah_entry() {
+  return {half_cheetah_spec(), [] { return std::unique_ptr<Environment>(std::make_unique<HalfCheetah>()); }};
+}
 
 }  // namespace edac::env

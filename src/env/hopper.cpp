@@ -19,6 +19,8 @@ EnvSpec hopper_spec() {
   s.nq = 6;
   s.nv = 6;
   s.frame_skip = 4;
+  s.timestep = 0.002;  // the model's <option timestep>; the constructor checks they agree
+  s.dt = s.timestep * s.frame_skip;
   s.ref_min_score = -20.272305;
   s.ref_max_score = 3234.3;
   s.ctrl_cost_weight = 1e-3;
@@ -51,6 +53,8 @@ class Hopper final : public Environment {
 
 }  // namespace
 
-std::unique_ptr<Environment> make_hopper() { return std::make_unique<Hopper>(); }
+EnvEntry hopper_entry() {
+  return {hopper_spec(), [] { return std::unique_ptr<Environment>(std::make_unique<Hopper>()); }};
+}
 
 }  // namespace edac::env

@@ -18,6 +18,8 @@ EnvSpec walker2d_spec() {
   s.nq = 9;
   s.nv = 9;
   s.frame_skip = 4;
+  s.timestep = 0.002;  // the model's <option timestep>; the constructor checks they agree
+  s.dt = s.timestep * s.frame_skip;
   s.ref_min_score = 1.629008;
   s.ref_max_score = 4592.3;
   s.ctrl_cost_weight = 1e-3;
@@ -48,6 +50,8 @@ class Walker2d final : public Environment {
 
 }  // namespace
 
-std::unique_ptr<Environment> make_walker2d() { return std::make_unique<Walker2d>(); }
+EnvEntry walker2d_entry() {
+  return {walker2d_spec(), [] { return std::unique_ptr<Environment>(std::make_unique<Walker2d>()); }};
+}
 
 }  // namespace edac::env
