@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Writes configs/<algorithm>/<env>-<kind>.yaml: the presets of `edac train --preset`.
 
-SAC-N and EDAC use the paper's per-dataset N and eta (../shared/reference/algorithms.md §3.2,
-the LBSAC column, which CORL confirms for medium, medium-replay and medium-expert) with the
-shared settings of §3.1 (3000 epochs x 1000 updates, evaluation every 5 epochs, 10 episodes).
-CQL follows CORL's MuJoCo configs (§5) and BC CORL's any-percent BC (1M updates, normalised
+SAC-N and EDAC use the paper's per-dataset N and eta (docs/algorithms.md#per-dataset-n-and-eta:
+the LB-SAC configs' values, which CORL confirms for medium, medium-replay and medium-expert) with
+the paper's common settings (docs/algorithms.md#common-settings: 3000 epochs x 1000 updates,
+evaluation every 5 epochs, 10 episodes). CQL follows CORL's MuJoCo configs (docs/algorithms.md#cql)
+and BC CORL's any-percent BC (docs/algorithms.md#behaviour-cloning: 1M updates, normalised
 states). Run it again after changing the tables; CMake builds the files into the binary.
 """
 import os
@@ -49,14 +50,14 @@ def main():
                       ("eval_every", 5), ("eval_episodes", 10), ("train_seed", 10), ("eval_seed", 42)]
             lrs = [("actor_learning_rate", 0.0003), ("critic_learning_rate", 0.0003), ("alpha_learning_rate", 0.0003)]
             write(f"{root}/sac-n/{env}-{kind}.yaml",
-                  [f"SAC-N on {task}: N from the paper's per-dataset table (algorithms.md §3.2)."],
+                  [f"SAC-N on {task}: N from the paper's per-dataset table (docs/algorithms.md#per-dataset-n-and-eta)."],
                   [("algorithm", "sac-n"), ("num_critics", SACN_N[env][kind]), ("eta", 0.0)] + lrs + common)
             write(f"{root}/edac/{env}-{kind}.yaml",
-                  [f"EDAC on {task}: N and eta from the paper's per-dataset table (algorithms.md §3.2)."],
+                  [f"EDAC on {task}: N and eta from the paper's per-dataset table (docs/algorithms.md#per-dataset-n-and-eta)."],
                   [("algorithm", "edac"), ("num_critics", EDAC_N[env]), ("eta", EDAC_ETA[env][kind])] + lrs + common)
             cql_common = [c for c in common if c[0] not in ("num_epochs", "eval_every")]
             write(f"{root}/cql/{env}-{kind}.yaml",
-                  [f"CQL on {task} as CORL's MuJoCo configs (algorithms.md §5): 1M updates, normalised states."],
+                  [f"CQL on {task} as CORL's MuJoCo configs (docs/algorithms.md#cql): 1M updates, normalised states."],
                   [("algorithm", "cql"), ("actor_learning_rate", 3e-05), ("critic_learning_rate", 0.0003),
                    ("alpha_learning_rate", 3e-05), ("cql_n_actions", 10), ("cql_temp", 1.0), ("cql_alpha", 10.0),
                    ("cql_importance_sample", True), ("backup_entropy", False), ("orthogonal_init", True),

@@ -1,4 +1,4 @@
-# CQL on halfcheetah-random-v2 as CORL's MuJoCo configs (algorithms.md §5): 1M updates, normalised states.
+# CQL on halfcheetah-random-v2 as CORL's MuJoCo configs (docs/algorithms.md#cql): 1M updates, normalised states.
 algorithm: "cql"
 actor_learning_rate: 3e-05
 critic_learning_rate: 0.0003

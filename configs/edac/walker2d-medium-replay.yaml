@@ -1,4 +1,4 @@
-# EDAC on walker2d-medium-replay-v2: N and eta from the paper's per-dataset table (algorithms.md §3.2).
+# EDAC on walker2d-medium-replay-v2: N and eta from the paper's per-dataset table (docs/algorithms.md#per-dataset-n-and-eta).
 algorithm: "edac"
 num_critics: 10
 eta: 1.0

@@ -1,4 +1,4 @@
-# SAC-N on walker2d-medium-v2: N from the paper's per-dataset table (algorithms.md §3.2).
+# SAC-N on walker2d-medium-v2: N from the paper's per-dataset table (docs/algorithms.md#per-dataset-n-and-eta).
 algorithm: "sac-n"
 num_critics: 20
 eta: 0.0
