@@ -1,4 +1,4 @@
-// The environments against gym v2's rules and the reference tables.
+// The environments against gym v2's rules and the tables of docs/environments.md.
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
@@ -242,7 +242,7 @@ TEST(Env, ResetIsDeterministicPerSeedWithTheStatedNoise) {
   }
 }
 
-// Pre-2.1.1 masses, centres of mass and inertias (reference d4rl-and-envs.md §5.5).
+// Pre-2.1.1 masses, centres of mass and inertias (docs/environments.md#capsule-masses-and-inertias).
 struct BodyInertial {
   const char* body;
   double mass, com_x, com_z, ixx, iyy, izz, ixz;

@@ -267,7 +267,7 @@ TEST(TrainConfig, EveryPresetLoadsAndValidatesWithThePapersEnsembleSizes) {
     EXPECT_EQ(name.substr(0, name.find('/')), c.algorithm) << name;
   }
   auto preset = [](const std::string& name) { return from_yaml(train::preset_text(name)); };
-  // algorithms.md §3.2.
+  // docs/algorithms.md#per-dataset-n-and-eta.
   EXPECT_EQ(preset("edac/hopper-medium").num_critics, 50);
   EXPECT_EQ(preset("edac/hopper-medium").eta, 1.0);
   EXPECT_EQ(preset("edac/halfcheetah-random").eta, 0.0);

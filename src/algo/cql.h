@@ -1,5 +1,5 @@
-// Conservative Q-learning (Kumar et al., 2020) as CORL runs it on Gym-MuJoCo (reference
-// algorithms.md §5): SAC with two critics, no entropy in the target, and a conservative
+// Conservative Q-learning (Kumar et al., 2020) as CORL runs it on Gym-MuJoCo
+// (docs/algorithms.md#cql): SAC with two critics, no entropy in the target, and a conservative
 // penalty per critic k that pushes down a soft maximum of Q_k over out-of-data actions and
 // pushes up Q_k at the dataset action:
 //

@@ -1,6 +1,6 @@
 // SAC-N and EDAC (An et al., NeurIPS 2021) as one learner: N critics with a pessimistic
 // reduction over the ensemble, plus EDAC's ensemble gradient-diversity term with weight eta
-// (eta = 0 is SAC-N). Equations as the official code (reference algorithms.md §1):
+// (eta = 0 is SAC-N). Equations as the official code (docs/algorithms.md#sac-n-and-edac):
 //
 //   target    y   = r + γ(1 − d) [ red_j Q'_j(s', a') − α log π(a'|s') ],  a' ~ π(·|s')
 //   critics   L_Q = Σ_i mean_b (Q_i(s, a) − y)²  +  η · L_div

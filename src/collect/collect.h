@@ -1,4 +1,4 @@
-// Making D4RL-style datasets on our environments (reference d4rl-and-envs.md §2).
+// Making D4RL-style datasets on our environments (docs/d4rl.md#how-d4rl-made-its-datasets).
 //
 // `collect_train`: online SAC (the SAC-N learner with N = 2 critics and eta = 0) with rlkit's
 // settings as D4RL used them: 2 × 256 networks, batch 256, lr 3e-4, γ 0.99, τ 5e-3, learned

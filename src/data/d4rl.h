@@ -1,4 +1,4 @@
-// The D4RL HDF5 format (reference d4rl-and-envs.md §1), read as D4RL's get_dataset reads it and
+// The D4RL HDF5 format (docs/d4rl.md#hdf5-layout), read as D4RL's get_dataset reads it and
 // written so D4RL and h5py load our files. Flat datasets at the root (observations, actions,
 // next_observations, rewards, terminals, timeouts), nested groups for infos/* and metadata/*.
 // float32 or float64 arrays, rewards and flags shaped (N,) or (N, 1), flags as h5py bools

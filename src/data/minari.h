@@ -1,4 +1,4 @@
-// Minari datasets (reference d4rl-and-envs.md §6): `main_data.hdf5` with one group per episode,
+// Minari datasets (docs/d4rl.md#minari): `main_data.hdf5` with one group per episode,
 // `episode_<id>`, holding observations (T + 1 rows, the final observation included), actions,
 // rewards, terminations and truncations (T rows each). Read into the same flat rows as a D4RL
 // file: observations[t], actions[t], rewards[t], next_observations = observations[t + 1],

@@ -1,5 +1,5 @@
 // MuJoCo locomotion environments with gym v2's rules, the ones D4RL's -v2 datasets were
-// collected with and its scores assume (reference d4rl-and-envs.md §4): observation layout,
+// collected with and its scores assume (docs/environments.md#the-three-environments): observation layout,
 // rewards from the x position before and after a step, healthy conditions with strict
 // inequalities, the +1 alive reward also on the terminal step, reset noise qpos first then
 // qvel, actions clipped to [−1, 1] before use (and the control cost on the clipped action, as

@@ -5,7 +5,7 @@
 // Besides the MLP kernels (nn/mlp.h), this module owns the math of EDAC's ensemble
 // gradient-diversity term: the cosine loss on the members' action gradients with its
 // adjoint, and the exact weight gradient of TD loss plus diversity term through the
-// seed-1 deltas and a forward-mode tangent pass (reference cpu-performance.md §5).
+// seed-1 deltas and a forward-mode tangent pass (docs/performance.md#the-edac-diversity-gradient).
 #pragma once
 #include "core/aligned.h"
 #include "core/rng.h"

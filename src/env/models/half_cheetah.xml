@@ -1,4 +1,4 @@
-<!-- HalfCheetah as gym v2 (half_cheetah.xml) for MuJoCo 2.2.2, written from the reference tables.
+<!-- HalfCheetah as gym v2 (half_cheetah.xml) for MuJoCo 2.2.2, written from the tables in docs/environments.md#models.
      Explicit inertials restore the pre-2.1.1 capsule masses and inertias (a capsule counted as a
      cylinder of length L + r), which generated the D4RL data; they already sum to gym's
      settotalmass of 14 kg, so no rescaling is needed. -->

@@ -1,4 +1,4 @@
-<!-- Hopper as gym v2 (hopper.xml) for MuJoCo 2.2.2, written from the reference tables: global
+<!-- Hopper as gym v2 (hopper.xml) for MuJoCo 2.2.2, written from docs/environments.md#models: global
      coordinates and degrees as the original. The foot body sits at "0.13 0 0", what old MuJoCo
      parsed from the original's "0.13/2 0 0.1" (2.2.2's strict parser rejects that string).
      Explicit inertials (world positions, since coordinate="global") restore the pre-2.1.1

@@ -1,4 +1,4 @@
-<!-- Walker2d as gym v2 (walker2d.xml) for MuJoCo 2.2.2, written from the reference tables: global
+<!-- Walker2d as gym v2 (walker2d.xml) for MuJoCo 2.2.2, written from docs/environments.md#models: global
      coordinates and degrees as the original; feet at "0.2 0 0", what old MuJoCo parsed from the
      original's "0.2/2 0 0.1". Right foot friction 0.9, left 1.9, as v2-v4. Explicit inertials
      (world positions) restore the pre-2.1.1 capsule masses and inertias. -->
