@@ -100,6 +100,9 @@ add_library(edac_engine STATIC
   src/io/run_lock.cpp
   src/io/state_file.cpp
   src/train/config.cpp
+  src/train/dataset.cpp
+  src/train/checkpoint.cpp
+  src/train/progress.cpp
   src/train/train.cpp
   src/io/tensorboard.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/presets.cpp

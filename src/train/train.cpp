@@ -27,118 +27,19 @@
 #include "io/run_lock.h"
 #include "io/safetensors.h"
 #include "io/state_file.h"
+#include "io/append_file.h"
 #include "io/tensorboard.h"
+#include "train/checkpoint.h"
+#include "train/dataset.h"
+#include "train/number_text.h"
+#include "train/progress.h"
 
 namespace edac::train {
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kCheckpointFormat = "edac-checkpoint-v1";
 constexpr const char* kEventsFile = "events.out.tfevents.edac";
-
-std::string home_dir() {
-  const char* home = std::getenv("HOME");
-  return home && *home ? home : ".";
-}
-
-std::string format_number(double v) { return nlohmann::json(v).dump(); }
-
-std::string format_duration(double seconds) {
-  if (!std::isfinite(seconds) || seconds < 0) return "?";
-  const long long s = static_cast<long long>(seconds + 0.5);
-  char buf[32];
-  if (s >= 3600)
-    std::snprintf(buf, sizeof buf, "%lldh%02lldm", s / 3600, (s / 60) % 60);
-  else
-    std::snprintf(buf, sizeof buf, "%lldm%02llds", s / 60, s % 60);
-  return buf;
-}
-
-// ---------------------------------------------------------------------------------------
-// The dataset: read, validated against the env, converted to D4RL's transition set, with
-// CORL's reward and observation normalisations.
-
-struct PreparedData {
-  std::string path;
-  data::TransitionSet transitions;
-  std::vector<float> obs_mean, obs_std;  // empty unless normalize
-  std::string fingerprint;
-};
-
-PreparedData prepare_data(const TrainConfig& c, const env::EnvSpec& spec) {
-  PreparedData p;
-  p.path = resolve_dataset_path(c);
-  const data::D4rlDataset ds = data::read_dataset(p.path);
-  if (!ds.env.empty()) {
-    std::string dataset_env;
-    try {
-      dataset_env = env::resolve_env_name(ds.env);
-    } catch (const Error&) {
-      dataset_env.clear();
-    }
-    if (!dataset_env.empty() && dataset_env != spec.name)
-      throw Error(p.path + ": this is a " + dataset_env + " dataset, but env_name '" + c.env_name + "' evaluates " +
-                  spec.name);
-  }
-  try {
-    data::validate(ds, data::ExpectedDims{spec.obs_dim, spec.act_dim, 0, 0}, c.max_action);
-  } catch (const Error& e) {
-    throw Error(std::string(e.what()) + " (env " + spec.name + ": " + std::to_string(spec.obs_dim) +
-                "-d observations, " + std::to_string(spec.act_dim) + "-d actions)");
-  }
-  p.transitions = data::training_transitions(ds, spec.max_episode_steps);
-  data::TransitionSet& t = p.transitions;
-  if (t.size < c.batch_size)
-    throw Error(p.path + ": " + std::to_string(t.size) + " transitions, fewer than batch_size " +
-                std::to_string(c.batch_size));
-  if (c.buffer_size > 0 && t.size > c.buffer_size)
-    throw Error(p.path + ": " + std::to_string(t.size) + " transitions do not fit buffer_size " +
-                std::to_string(c.buffer_size) + " (raise buffer_size or set it to 0)");
-
-  if (c.normalize_reward) {
-    // CORL's modify_reward for MuJoCo: r · 1000 / (max − min episode return).
-    const data::ReturnStats stats = data::return_stats(data::split_episodes(ds));
-    const double range = stats.max - stats.min;
-    if (stats.episodes < 1 || !(range > 0))
-      throw Error(p.path + ": normalize_reward needs complete episodes with different returns");
-    const double scale = spec.max_episode_steps / range;
-    for (auto& r : t.rewards) r = static_cast<float>(r * scale);
-  }
-  if (c.reward_scale != 1.0 || c.reward_bias != 0.0)
-    for (auto& r : t.rewards) r = static_cast<float>(r * c.reward_scale + c.reward_bias);
-
-  if (c.normalize) {
-    // CORL: mean and std of the dataset's observations, std + 1e-3.
-    const int O = t.obs_dim;
-    std::vector<double> sum(O, 0.0), sq(O, 0.0);
-    for (std::int64_t i = 0; i < t.size; ++i)
-      for (int k = 0; k < O; ++k) sum[k] += t.observations[static_cast<std::size_t>(i) * O + k];
-    p.obs_mean.resize(O);
-    p.obs_std.resize(O);
-    for (int k = 0; k < O; ++k) p.obs_mean[k] = static_cast<float>(sum[k] / t.size);
-    for (std::int64_t i = 0; i < t.size; ++i)
-      for (int k = 0; k < O; ++k) {
-        const double d = t.observations[static_cast<std::size_t>(i) * O + k] - p.obs_mean[k];
-        sq[k] += d * d;
-      }
-    for (int k = 0; k < O; ++k) p.obs_std[k] = static_cast<float>(std::sqrt(sq[k] / t.size) + 1e-3);
-    auto apply = [&](std::vector<float>& x) {
-      for (std::size_t i = 0; i < x.size(); ++i) x[i] = (x[i] - p.obs_mean[i % O]) / p.obs_std[i % O];
-    };
-    apply(t.observations);
-    apply(t.next_observations);
-  }
-
-  io::Hasher h;
-  h.add(t.observations);
-  h.add(t.actions);
-  h.add(t.rewards);
-  h.add(t.next_observations);
-  h.add(t.terminals);
-  p.fingerprint = io::hex64(h.value()) + "-" + std::to_string(t.size);
-  return p;
-}
 
 // Physical memory, or the cgroup's limit when lower (a container, a cluster job).
 double available_memory_bytes() {
@@ -170,223 +71,6 @@ void check_memory(const TrainConfig& c, const env::EnvSpec& spec) {
                 format_gib(needed) + " of memory; this machine has " + format_gib(available) +
                 " (lower num_critics, hidden_dim or batch_size)");
 }
-
-// ---------------------------------------------------------------------------------------
-// Checkpoints: the learner's state under "learner.*", the evaluation actor (observation
-// normalisation folded in) under the actor file's names, and the run's counters, streams and
-// file offsets in the metadata, with a checksum over all tensor data.
-
-struct RunState {
-  int epoch = 0;             // completed epochs
-  int update_in_epoch = 0;   // updates done in the current epoch
-  std::vector<std::string> metric_names;
-  std::vector<double> metric_sums;  // over the current epoch
-  Rng sampling_rng;
-  bool has_eval = false;
-  double last_score = NAN, last_return = NAN;
-  double best_score = -INFINITY, best_return = NAN;
-  int best_epoch = 0;
-  long long metrics_jsonl_bytes = 0, metrics_csv_bytes = 0, timing_bytes = 0, events_bytes = 0;
-  double wall_s = 0;
-};
-
-nn::TanhGaussianActor<float> evaluation_actor(const algo::Learner& learner, const PreparedData& data) {
-  if (data.obs_mean.empty()) return learner.actor();
-  return nn::fold_input_normalization(learner.actor(), data.obs_mean.data(), data.obs_std.data());
-}
-
-void save_checkpoint(const std::string& path, algo::Learner& learner, const RunState& s, const TrainConfig& c,
-                     const PreparedData& data) {
-  std::map<std::string, std::string> meta;
-  meta["env"] = env::resolve_env_name(c.env_name);
-  meta["task"] = c.env_name;
-  meta["algorithm"] = c.algorithm;
-  io::TensorFile f = policy::actor_tensors(evaluation_actor(learner, data), meta);
-  io::save_learner_state(learner, f);
-  f.metadata["format"] = kCheckpointFormat;
-  f.metadata["edac_version"] = EDAC_VERSION;
-  f.metadata["config"] = to_yaml(c);
-  f.metadata["config_fingerprint"] = config_fingerprint(c);
-  f.metadata["dataset_fingerprint"] = data.fingerprint;
-  f.metadata["dataset"] = data.path;
-  f.metadata["run.epoch"] = std::to_string(s.epoch);
-  f.metadata["run.update_in_epoch"] = std::to_string(s.update_in_epoch);
-  f.metadata["run.updates"] = std::to_string(learner.step());
-  nlohmann::json sums = nlohmann::json::array();
-  for (std::size_t i = 0; i < s.metric_names.size(); ++i) sums.push_back({s.metric_names[i], io::double_bits(s.metric_sums[i])});
-  f.metadata["run.metric_sums"] = sums.dump();
-  f.metadata["run.sampling_rng"] = io::rng_text(s.sampling_rng);
-  f.metadata["run.has_eval"] = s.has_eval ? "1" : "0";
-  f.metadata["run.last_score"] = io::double_bits(s.last_score);
-  f.metadata["run.last_return"] = io::double_bits(s.last_return);
-  f.metadata["run.best_score"] = io::double_bits(s.best_score);
-  f.metadata["run.best_return"] = io::double_bits(s.best_return);
-  f.metadata["run.best_epoch"] = std::to_string(s.best_epoch);
-  f.metadata["run.metrics_jsonl_bytes"] = std::to_string(s.metrics_jsonl_bytes);
-  f.metadata["run.metrics_csv_bytes"] = std::to_string(s.metrics_csv_bytes);
-  f.metadata["run.timing_bytes"] = std::to_string(s.timing_bytes);
-  f.metadata["run.events_bytes"] = std::to_string(s.events_bytes);
-  f.metadata["run.wall_s"] = io::double_bits(s.wall_s);
-  if (std::isfinite(s.last_score)) f.metadata["normalized_score"] = format_number(s.last_score);
-  f.metadata["checksum"] = io::hex64(io::tensor_checksum(f));
-  io::write_safetensors(path, f);
-}
-
-// Checks that a checkpoint was written by the run's config. The fingerprint decides when it
-// matches; when not, the config saved in the checkpoint is compared key by key, since another
-// edac build may fingerprint the same config differently. Returns a note for that case.
-std::string check_checkpoint_config(const io::CheckedStateFile& f, const std::string& path, const TrainConfig& c) {
-  if (f.meta("config_fingerprint") == config_fingerprint(c)) return {};
-  TrainConfig written;
-  std::vector<std::string> notes;
-  try {
-    apply_yaml(written, f.meta("config"), path + " (its saved config)", notes);
-  } catch (const Error& e) {
-    throw Error(std::string(e.what()) + "; resume it with the edac that wrote it (version " + f.meta("edac_version") +
-                ")");
-  }
-  const std::vector<std::string> differences = config_differences(written, c);
-  if (!differences.empty())
-    throw Error(path + ": written by a different config than the run's config.yaml (checkpoint vs config.yaml: " +
-                join(differences) + "); was config.yaml edited?");
-  return "note: " + path + " was fingerprinted by another edac build (version " + f.meta("edac_version") +
-         "); its saved config equals config.yaml, so the run continues (bit-identical only if the learners' code is "
-         "the same)";
-}
-
-// Reads and checks a checkpoint: format, checksum, fingerprints. Fills the learner and state.
-// Returns a note for the user, or empty.
-std::string load_checkpoint(const std::string& path, algo::Learner& learner, RunState& s, const TrainConfig& c,
-                            const PreparedData& data) {
-  io::CheckedStateFile f(path, kCheckpointFormat, "checkpoint");
-  const std::string note = check_checkpoint_config(f, path, c);
-  if (f.meta("dataset_fingerprint") != data.fingerprint)
-    throw Error(path + ": trained on a different dataset (fingerprint " + f.meta("dataset_fingerprint") + ", " +
-                data.path + " gives " + data.fingerprint + ")");
-  io::load_learner_state(learner, f.file(), path);
-  s.epoch = static_cast<int>(f.integer("run.epoch"));
-  s.update_in_epoch = static_cast<int>(f.integer("run.update_in_epoch"));
-  s.metric_names.clear();
-  s.metric_sums.clear();
-  try {
-    for (const auto& item : nlohmann::json::parse(f.meta("run.metric_sums"))) {
-      s.metric_names.push_back(item.at(0).get<std::string>());
-      s.metric_sums.push_back(io::bits_double(item.at(1).get<std::string>(), path));
-    }
-  } catch (const nlohmann::json::exception&) {
-    throw Error(path + ": metadata 'run.metric_sums' is malformed");
-  }
-  s.sampling_rng = f.rng("run.sampling_rng");
-  s.has_eval = f.meta("run.has_eval") == "1";
-  s.last_score = f.bits("run.last_score");
-  s.last_return = f.bits("run.last_return");
-  s.best_score = f.bits("run.best_score");
-  s.best_return = f.bits("run.best_return");
-  s.best_epoch = static_cast<int>(f.integer("run.best_epoch"));
-  s.metrics_jsonl_bytes = f.integer("run.metrics_jsonl_bytes");
-  s.metrics_csv_bytes = f.integer("run.metrics_csv_bytes");
-  s.timing_bytes = f.integer("run.timing_bytes");
-  s.events_bytes = f.integer("run.events_bytes");
-  s.wall_s = f.bits("run.wall_s");
-  if (learner.step() != f.integer("run.updates")) throw Error(path + ": update counters disagree");
-  return note;
-}
-
-std::vector<std::pair<long long, std::string>> step_checkpoints(const std::string& run_dir) {
-  std::vector<std::pair<long long, std::string>> out;
-  const fs::path dir = fs::path(run_dir) / "checkpoints";
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return out;
-  for (const auto& entry : fs::directory_iterator(dir, ec)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind("step_", 0) != 0 || entry.path().extension() != ".safetensors") continue;
-    const std::string digits = name.substr(5, name.size() - 5 - std::string(".safetensors").size());
-    if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit)) continue;
-    out.emplace_back(std::stoll(digits), entry.path().string());
-  }
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
-// A file we append rows to, cut back to `bytes` on resume.
-class AppendFile {
- public:
-  AppendFile(const std::string& path, long long truncate_to) : path_(path) {
-    std::error_code ec;
-    if (truncate_to >= 0 && fs::exists(path, ec)) {
-      fs::resize_file(path, static_cast<std::uintmax_t>(truncate_to), ec);
-      if (ec) throw Error("cannot truncate '" + path + "': " + ec.message());
-    }
-    file_ = std::fopen(path.c_str(), "ab");
-    if (!file_) throw Error("cannot open '" + path + "': " + std::strerror(errno));
-  }
-  ~AppendFile() {
-    if (file_) std::fclose(file_);
-  }
-  AppendFile(const AppendFile&) = delete;
-  AppendFile& operator=(const AppendFile&) = delete;
-  void write(const std::string& text) {
-    if (std::fwrite(text.data(), 1, text.size(), file_) != text.size())
-      throw Error("cannot write '" + path_ + "': " + std::strerror(errno));
-  }
-  long long sync() {
-    if (std::fflush(file_) != 0 || ::fsync(fileno(file_)) != 0)
-      throw Error("cannot write '" + path_ + "': " + std::strerror(errno));
-    return static_cast<long long>(std::ftell(file_));
-  }
-  long long size() { return static_cast<long long>(std::ftell(file_)); }
-
- private:
-  std::string path_;
-  std::FILE* file_ = nullptr;
-};
-
-// The progress display: a bar redrawn in place on a terminal, or a line per epoch.
-class Progress {
- public:
-  Progress(const std::string& mode, const TrainHooks& hooks) : hooks_(hooks) {
-    bar_ = mode == "bar" || (mode == "auto" && ::isatty(2));
-    quiet_ = mode == "none";
-  }
-  void update(long long done, long long total, double rate, double score) {
-    if (!bar_ || quiet_) return;
-    const auto now = std::chrono::steady_clock::now();
-    if (now - last_ < std::chrono::milliseconds(200) && done < total) return;
-    last_ = now;
-    const int width = 30;
-    const int filled = total > 0 ? static_cast<int>(width * static_cast<double>(done) / total) : 0;
-    std::string bar(filled, '#');
-    bar.resize(width, '.');
-    char line[256];
-    std::snprintf(line, sizeof line, "\r[%s] %lld/%lld updates  %.1f upd/s  ETA %s%s", bar.c_str(), done, total, rate,
-                  format_duration(rate > 0 ? (total - done) / rate : NAN).c_str(),
-                  std::isfinite(score) ? ("  score " + format_fixed(score)).c_str() : "");
-    std::fprintf(stderr, "%s\x1b[K", line);
-    std::fflush(stderr);
-    drawn_ = true;
-  }
-  void line(const std::string& text) {
-    if (quiet_) return;
-    if (drawn_) std::fprintf(stderr, "\r\x1b[K");
-    if (hooks_.message) hooks_.message(text);
-    drawn_ = false;
-  }
-  void finish() {
-    if (drawn_) std::fprintf(stderr, "\n");
-    drawn_ = false;
-  }
-  bool bar() const { return bar_; }
-
- private:
-  static std::string format_fixed(double v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.1f", v);
-    return b;
-  }
-  const TrainHooks& hooks_;
-  bool bar_ = false, quiet_ = false, drawn_ = false;
-  std::chrono::steady_clock::time_point last_{};
-};
 
 void write_summary(const std::string& run_dir, const TrainConfig& c, const RunState& s, long long updates,
                    const std::string& status, const std::string& dataset) {
@@ -444,9 +128,9 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
     throw Error(run_dir + ": the checkpoint is at update " + std::to_string(learner->step()) +
                 ", beyond num_epochs × num_updates_on_epoch = " + std::to_string(total_updates));
 
-  AppendFile metrics_jsonl((dir / "metrics.jsonl").string(), resuming ? s.metrics_jsonl_bytes : 0);
-  AppendFile metrics_csv((dir / "metrics.csv").string(), resuming ? s.metrics_csv_bytes : 0);
-  AppendFile timing((dir / "timing.jsonl").string(), resuming ? s.timing_bytes : 0);
+  io::AppendFile metrics_jsonl((dir / "metrics.jsonl").string(), resuming ? s.metrics_jsonl_bytes : 0);
+  io::AppendFile metrics_csv((dir / "metrics.csv").string(), resuming ? s.metrics_csv_bytes : 0);
+  io::AppendFile timing((dir / "timing.jsonl").string(), resuming ? s.timing_bytes : 0);
   io::EventWriter events((dir / kEventsFile).string(), resuming ? s.events_bytes : 0);
 
   Progress progress(c.progress, hooks);
@@ -478,9 +162,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   };
   // A step checkpoint, keeping only the newest keep_checkpoints.
   auto checkpoint = [&] {
-    char name[64];
-    std::snprintf(name, sizeof name, "step_%09lld.safetensors", learner->step());
-    write_checkpoint(name);
+    write_checkpoint(step_checkpoint_name(learner->step()));
     auto all = step_checkpoints(run_dir);
     for (std::size_t i = 0; i + c.keep_checkpoints < all.size(); ++i) fs::remove(all[i].second);
   };
@@ -619,55 +301,6 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
 }
 
 }  // namespace
-
-std::string resolve_dataset_path(const TrainConfig& c) {
-  std::error_code ec;
-  if (!c.dataset.empty()) {
-    if (!fs::exists(c.dataset, ec)) throw Error("dataset '" + c.dataset + "' does not exist");
-    return c.dataset;
-  }
-  const data::DatasetName n = data::parse_dataset_name(c.env_name);
-  if (n.env.empty() || n.kind.empty())
-    throw Error("env_name '" + c.env_name + "' is not a D4RL task such as hopper-medium-v2; set dataset to a file");
-  std::string kind_underscored = n.kind;
-  std::replace(kind_underscored.begin(), kind_underscored.end(), '-', '_');
-  const std::string version = n.version.empty() ? "v2" : n.version;
-  // D4RL's file names (hopper_medium_replay-v2.hdf5), then ours (hopper-medium-replay.hdf5).
-  const std::vector<std::string> names = {n.env + "_" + kind_underscored + "-" + version + ".hdf5",
-                                          n.env + "-" + n.kind + "-" + version + ".hdf5",
-                                          n.env + "-" + n.kind + ".hdf5"};
-  std::vector<std::string> dirs;
-  if (!c.data_dir.empty())
-    dirs.push_back(c.data_dir);
-  else
-    dirs = {home_dir() + "/.d4rl/datasets", home_dir() + "/.edac/datasets"};
-  std::string searched;
-  for (const auto& d : dirs)
-    for (const auto& name : names) {
-      const fs::path p = fs::path(d) / name;
-      if (fs::exists(p, ec)) return p.string();
-      searched += "\n  " + p.string();
-    }
-  const auto& kinds = data::dataset_kinds();
-  if (std::find(kinds.begin(), kinds.end(), n.kind) == kinds.end()) {
-    // A typo: no collect command makes this kind, so say which kinds exist.
-    const std::string near = nearest(n.kind, kinds);
-    throw Error("no dataset for " + c.env_name + "; looked for:" + searched + "\n'" + n.kind +
-                "' is not a D4RL dataset kind" + (near.empty() ? "" : "; did you mean '" + near + "'?") + " (kinds: " +
-                join(kinds) + ")");
-  }
-  const std::string out_dir = c.data_dir.empty() ? "~/.edac/datasets" : c.data_dir;
-  throw Error("no dataset for " + c.env_name + "; looked for:" + searched + "\nmake it with: edac collect dataset " +
-              n.env + " " + n.kind + " --out " + out_dir + "/" + n.env + "-" + n.kind + ".hdf5" +
-              (n.kind == "medium-replay" || n.kind == "full-replay"
-                   ? "  (replay kinds need the training run: see edac collect dataset --help)"
-                   : ""));
-}
-
-std::string newest_checkpoint(const std::string& run_dir) {
-  const auto all = step_checkpoints(run_dir);
-  return all.empty() ? std::string() : all.back().second;
-}
 
 TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& hooks) {
   TrainConfig c = config;

@@ -38,11 +38,6 @@ struct TrainHooks {
   std::function<void(const std::string&)> message;  // a line for the user (stderr)
 };
 
-// Where a task name's dataset is found: config.dataset if set, else env_name looked up in
-// data_dir (or ~/.d4rl/datasets, then ~/.edac/datasets). Throws edac::Error listing the places
-// searched and the `edac collect dataset` command that makes it.
-std::string resolve_dataset_path(const TrainConfig& config);
-
 // A new run. Refuses an existing run directory unless `overwrite`.
 TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& hooks);
 
