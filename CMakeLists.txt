@@ -107,7 +107,9 @@ add_library(edac_engine STATIC
   src/io/tensorboard.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/presets.cpp
   src/policy/actor_file.cpp
-  src/collect/collect.cpp
+  src/collect/rows.cpp
+  src/collect/online_sac.cpp
+  src/collect/datasets.cpp
   src/policy/policy.cpp
   src/eval/actor_policy.cpp
   src/bench/update_bench.cpp

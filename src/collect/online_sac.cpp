@@ -1,4 +1,5 @@
 #include "collect/collect.h"
+#include "collect/rows.h"
 
 #include <chrono>
 #include <cmath>
@@ -23,86 +24,6 @@
 
 namespace edac::collect {
 namespace fs = std::filesystem;
-
-namespace {
-
-void prepare_output(const fs::path& path, bool is_dir, bool overwrite) {
-  if (fs::exists(path)) {
-    const bool non_empty = is_dir ? !fs::is_empty(path) : true;
-    if (non_empty && !overwrite)
-      throw Error(path.string() + " already exists; refusing to overwrite it (pass --overwrite to replace it)");
-  }
-  if (is_dir) fs::create_directories(path);
-  else if (path.has_parent_path()) fs::create_directories(path.parent_path());
-}
-
-// D4RL's marking (collect_data.py): a timeout at the step limit, even if the robot fell on
-// it; otherwise a terminal when the env terminated. An unstable simulation is cut like a timeout.
-void mark(const env::StepResult& r, int steps_in_episode, int max_steps, bool& terminal, bool& timeout) {
-  timeout = steps_in_episode >= max_steps || r.unstable;
-  terminal = r.terminated && !timeout;
-}
-
-// A step hook that appends each step to `rows` with D4RL's marking.
-env::StepHook record_rows(data::DatasetBuilder& rows, int max_episode_steps) {
-  return [&rows, max_episode_steps](const env::StepRecord& s) {
-    bool terminal = false, timeout = false;
-    mark(*s.result, s.t, max_episode_steps, terminal, timeout);
-    rows.append(s.observation.data(), s.action.data(), s.result->reward, s.result->observation.data(), terminal, timeout,
-                s.before->qpos.data(), s.before->qvel.data(), s.log_prob);
-    return true;
-  };
-}
-
-// A behaviour policy read once from its file, checked against the env.
-struct BehaviourPolicy {
-  nn::TanhGaussianActor<float> actor;
-  std::map<std::string, std::string> metadata;
-  std::string path;
-};
-
-BehaviourPolicy load_behaviour_policy(const std::string& path, const env::EnvSpec& s) {
-  BehaviourPolicy p;
-  p.path = path;
-  p.actor = policy::load_actor(path, &p.metadata);
-  if (p.actor.obs_dim != s.obs_dim || p.actor.act_dim != s.act_dim)
-    throw Error(path + ": the policy is for obs " + std::to_string(p.actor.obs_dim) + " / act " +
-                std::to_string(p.actor.act_dim) + ", but " + s.name + " has " + std::to_string(s.obs_dim) + " / " +
-                std::to_string(s.act_dim));
-  return p;
-}
-
-// Whole episodes until `size` rows, then cut; episode j from episode_seed(seed, j), so the
-// rows do not depend on the number of env copies. policy nullptr: uniform random actions.
-data::DatasetBuilder collect_rows(const std::string& env_name, const BehaviourPolicy* policy, std::int64_t size,
-                                  std::uint64_t seed, int num_envs) {
-  const env::PolicyFactory factory = [policy](const env::EnvSpec& spec) -> std::unique_ptr<env::Policy> {
-    if (policy) return std::make_unique<eval::ActorPolicy>(policy->actor, true);
-    return std::make_unique<env::UniformPolicy>(spec, "random_actions");
-  };
-  env::EpisodeRunner runner(env_name, factory, std::max(1, num_envs), nn::init_kernel_thread);
-  const env::EnvSpec& s = runner.spec();
-  const int K = runner.num_envs();
-  data::DatasetBuilder all(s.obs_dim, s.act_dim, s.nq, s.nv, size + s.max_episode_steps);
-  for (int first = 0; all.rows() < size; first += K) {
-    std::vector<data::DatasetBuilder> batch(K, data::DatasetBuilder(s.obs_dim, s.act_dim, s.nq, s.nv, s.max_episode_steps));
-    runner.run(first, K, seed, [&](int j) { return record_rows(batch[j - first], s.max_episode_steps); });
-    for (auto& ep : batch) {
-      if (all.rows() >= size) break;
-      const auto& d = ep.dataset();
-      for (std::int64_t i = 0; i < d.rows; ++i) all.append_row(d, i);
-    }
-  }
-  all.truncate(size);
-  return all;
-}
-
-std::map<std::string, std::string> base_metadata(const std::string& env, const std::string& kind, std::uint64_t seed) {
-  return {{"env", env}, {"kind", kind}, {"seed", std::to_string(seed)}, {"edac_version", EDAC_VERSION},
-          {"version", "v2"}};
-}
-
-}  // namespace
 
 namespace {
 
@@ -358,18 +279,6 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
   return result;
 }
 
-// collect.json, which a finished run writes last.
-nlohmann::json read_summary(const fs::path& run) {
-  const fs::path path = run / "collect.json";
-  std::ifstream in(path);
-  if (!in) throw Error(path.string() + ": missing (not a finished collect train directory?)");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error(path.string() + ": malformed: " + untagged_message(e));
-  }
-}
-
 void check_train_options(const CollectTrainOptions& o) {
   require(o.steps >= 1, "--steps must be at least 1");
   require(o.checkpoint_every >= 1, "--checkpoint-every must be at least 1");
@@ -532,86 +441,6 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   else
     fs::remove(dir / "expert.safetensors");
   return run_collect(o, medium_return, dir, learner, buffer, s, threads, progress, stop_requested);
-}
-
-CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
-  const std::string env_name = env::resolve_env_name(o.env);
-  if (std::find(data::dataset_kinds().begin(), data::dataset_kinds().end(), o.kind) == data::dataset_kinds().end()) {
-    throw Error("unknown dataset kind '" + o.kind + "'; valid: " + join(data::dataset_kinds()));
-  }
-  require(o.size >= 2, "--size must be at least 2");
-  require(!o.out.empty(), "--out is required");
-  prepare_output(o.out, false, o.overwrite);
-  const int K = o.num_envs > 0 ? o.num_envs : available_cores();
-  CollectDatasetResult result;
-  data::D4rlDataset out;
-
-  auto policy_for = [&](const std::string& given, const char* which) {
-    if (!given.empty()) return given;
-    throw Error("the " + o.kind + " dataset needs a " + which + " policy: pass --" + which +
-                "-policy FILE (the shipped ones are policies/" + env_name + "/" + which + ".safetensors)");
-  };
-  const env::EnvSpec spec = env::env_spec(env_name);
-  if (o.kind == "random" || o.kind == "medium" || o.kind == "expert") {
-    std::optional<BehaviourPolicy> policy;
-    if (o.kind != "random")
-      policy = load_behaviour_policy(policy_for(o.kind == "medium" ? o.medium_policy : o.expert_policy, o.kind.c_str()),
-                                     spec);
-    auto rows = collect_rows(env_name, policy ? &*policy : nullptr, o.size, o.seed, K);
-    out = rows.dataset();
-    out.metadata = base_metadata(env_name, o.kind, o.seed);
-    if (policy) {
-      out.metadata["algorithm"] = "SAC";
-      out.metadata["policy"] = fs::path(policy->path).filename().string();
-      if (policy->metadata.count("eval_return")) out.metadata["policy_return"] = policy->metadata["eval_return"];
-      if (policy->metadata.count("steps")) out.metadata["policy_steps"] = policy->metadata["steps"];
-    }
-  } else if (o.kind == "medium-expert") {
-    const BehaviourPolicy medium = load_behaviour_policy(policy_for(o.medium_policy, "medium"), spec);
-    const BehaviourPolicy expert = load_behaviour_policy(policy_for(o.expert_policy, "expert"), spec);
-    auto first = collect_rows(env_name, &medium, o.size, o.seed, K);
-    auto second = collect_rows(env_name, &expert, o.size, o.seed + 1, K);
-    // stitch_dataset.py: the first file up to the end of its last complete episode, then the second, cut to 2 × size.
-    const auto& a = first.dataset();
-    std::int64_t keep = 0;
-    for (std::int64_t i = 0; i < a.rows; ++i)
-      if (a.terminals[i] || a.timeouts[i]) keep = i + 1;
-    first.truncate(keep);
-    const auto& b = second.dataset();
-    for (std::int64_t i = 0; i < b.rows && first.rows() < 2 * o.size; ++i) first.append_row(b, i);
-    out = first.dataset();
-    out.metadata = base_metadata(env_name, o.kind, o.seed);
-    out.metadata["medium_policy"] = fs::path(medium.path).filename().string();
-    out.metadata["expert_policy"] = fs::path(expert.path).filename().string();
-  } else {
-    require(!o.run_dir.empty(), "the " + o.kind + " dataset comes from a `edac collect train` run: pass --run DIR");
-    const fs::path run(o.run_dir);
-    out = data::read_d4rl((run / "buffer.hdf5").string());
-    const nlohmann::json summary = read_summary(run);
-    // medium-replay: the buffer until the medium checkpoint; full-replay: the replay buffer at
-    // the end of training, i.e. its newest buffer_size rows.
-    std::int64_t first = 0, rows = out.rows;
-    if (o.kind == "medium-replay") {
-      rows = summary.value("medium_step", std::int64_t{-1});
-      if (rows <= 0) throw Error(o.run_dir + ": that run never reached the medium return; no medium-replay data");
-      rows = std::min(rows, summary.value("buffer_size", rows));
-      first = summary.value("medium_step", rows) - rows;
-    } else {
-      rows = std::min(rows, summary.value("buffer_size", rows));
-      first = out.rows - rows;
-    }
-    data::DatasetBuilder b(out.obs_dim, out.act_dim, out.nq, out.nv, rows);
-    for (std::int64_t i = first; i < first + rows; ++i) b.append_row(out, i);
-    out = b.dataset();
-    out.metadata = base_metadata(env_name, o.kind, o.seed);
-    out.metadata["algorithm"] = "SAC";
-  }
-  const auto stats = data::return_stats(data::split_episodes(out));
-  result.rows = out.rows;
-  result.episodes = stats.episodes;
-  result.mean_return = stats.mean;
-  data::write_d4rl(o.out, out);
-  return result;
 }
 
 }  // namespace edac::collect
