@@ -98,6 +98,7 @@ add_library(edac_engine STATIC
   src/io/state_file.cpp
   src/train/config.cpp
   src/train/train.cpp
+  src/train/resolve.cpp
   src/io/tensorboard.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/presets.cpp
   src/policy/actor_file.cpp
@@ -114,7 +115,9 @@ target_compile_options(edac_engine PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_engine PUBLIC ${HDF5_C_LIBRARIES} mujoco::mujoco ${DNNL_LIBRARY} OpenMP::OpenMP_CXX Threads::Threads nlohmann_json::nlohmann_json yaml-cpp)
 target_compile_definitions(edac_engine PUBLIC EDAC_VERSION="${PROJECT_VERSION}")
 
-add_executable(edac src/cli/main.cpp src/cli/train_commands.cpp src/cli/stop_signals.cpp)
+add_executable(edac src/cli/main.cpp src/cli/common.cpp src/cli/stop_signals.cpp src/cli/bench_commands.cpp
+  src/cli/env_commands.cpp src/cli/dataset_commands.cpp src/cli/collect_commands.cpp src/cli/train_commands.cpp
+  src/cli/policy_commands.cpp)
 target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11)
 

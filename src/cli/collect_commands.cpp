@@ -1,0 +1,158 @@
+// edac collect train / dataset: make D4RL-style datasets on our environments (online SAC runs
+// that checkpoint behaviour policies, then datasets from those policies).
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+
+#include "cli/command.h"
+#include "cli/common.h"
+#include "cli/stop_signals.h"
+#include "collect/collect.h"
+#include "core/error.h"
+#include "env/environment.h"
+
+namespace edac::cli {
+namespace {
+
+struct CollectTrainArgs {
+  collect::CollectTrainOptions options;
+  std::string hidden = "256,256";
+  std::string resume;
+  double medium_return = 0;
+  // Given-or-not is what matters for these, so they are kept to ask count().
+  CLI::Option* env = nullptr;
+  CLI::Option* steps = nullptr;
+  CLI::Option* out = nullptr;
+  CLI::Option* threads = nullptr;
+  CLI::Option* medium_return_option = nullptr;
+  std::vector<CLI::Option*> fixed_by_the_run;  // cannot change on --resume
+};
+
+void print_checkpoint(const collect::CheckpointRecord& c) {
+  std::printf("step %9lld  eval return %10.2f  normalised %7.2f\n", static_cast<long long>(c.step), c.eval_return,
+              c.normalized_score);
+  std::fflush(stdout);
+}
+
+bool collect_stop_requested() { return stop_signal() != 0; }
+
+int report_collect_train(const collect::CollectTrainResult& r, const std::string& dir) {
+  if (r.interrupted) {
+    std::printf("stopped at step %lld (state saved); edac collect train --resume %s continues exactly\n",
+                static_cast<long long>(r.steps_done), dir.c_str());
+    return 128 + stop_signal();
+  }
+  std::printf("done in %.0f s: expert (best) checkpoint at step %lld, return %.2f (normalised %.2f); ", r.seconds,
+              static_cast<long long>(r.expert.step), r.expert.eval_return, r.expert.normalized_score);
+  if (r.medium_step > 0)
+    std::printf("medium at step %lld, return %.2f (normalised %.2f)\n", static_cast<long long>(r.medium_step),
+                r.medium.eval_return, r.medium.normalized_score);
+  else
+    std::printf("the medium return was never reached\n");
+  std::printf("run directory: %s (policies/, medium.safetensors, expert.safetensors, buffer.hdf5, training_log.jsonl)\n",
+              dir.c_str());
+  return 0;
+}
+
+int run_collect_train(const CollectTrainArgs& a) {
+  if (!a.resume.empty()) {
+    for (const CLI::Option* option : a.fixed_by_the_run)
+      if (option->count() > 0)
+        throw Error("--resume continues a run as it was started; " + option->get_name() +
+                    " cannot be changed (only --steps and --threads can)");
+    if (a.env->count() > 0 || a.out->count() > 0)
+      throw Error("--resume takes the run directory; do not also give an env or --out");
+    const std::int64_t steps = a.steps->count() > 0 ? a.options.steps : 0;
+    const int threads = a.threads->count() > 0 ? a.options.threads : 0;
+    take_stop_signals_on_own_thread();
+    return report_collect_train(
+        collect::resume_collect_train(a.resume, steps, threads, print_checkpoint, collect_stop_requested), a.resume);
+  }
+  if (a.env->count() == 0) throw Error("collect train: the env is required (or --resume DIR)");
+  if (a.out->count() == 0) throw Error("collect train: --out is required");
+  collect::CollectTrainOptions options = a.options;
+  if (a.medium_return_option->count() > 0) options.medium_return = a.medium_return;
+  options.hidden = parse_int_list(a.hidden, "--hidden");
+  take_stop_signals_on_own_thread();
+  return report_collect_train(collect::collect_train(options, print_checkpoint, collect_stop_requested),
+                              options.out_dir);
+}
+
+// The shipped behaviour policy for env and kind: policies/<env>/<kind>.safetensors in the
+// current directory, else beside the executable's build folder (the repository root).
+std::string shipped_policy(const std::string& env, const std::string& kind) {
+  namespace fs = std::filesystem;
+  const fs::path rel = fs::path("policies") / env::resolve_env_name(env) / (kind + ".safetensors");
+  if (fs::exists(rel)) return rel.string();
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    for (fs::path dir = exe.parent_path(); !dir.empty() && dir != dir.root_path(); dir = dir.parent_path())
+      if (fs::exists(dir / rel)) return (dir / rel).string();
+  }
+  return "";
+}
+
+int run_collect_dataset(collect::CollectDatasetOptions o) {
+  const bool needs_medium = o.kind == "medium" || o.kind == "medium-expert";
+  const bool needs_expert = o.kind == "expert" || o.kind == "medium-expert";
+  if (needs_medium && o.medium_policy.empty()) o.medium_policy = shipped_policy(o.env, "medium");
+  if (needs_expert && o.expert_policy.empty()) o.expert_policy = shipped_policy(o.env, "expert");
+  const auto r = collect::collect_dataset(o);
+  std::printf("%s: %s-%s, %lld rows, %lld complete episodes, mean return %.2f\n", o.out.c_str(), o.env.c_str(),
+              o.kind.c_str(), static_cast<long long>(r.rows), static_cast<long long>(r.episodes), r.mean_return);
+  return 0;
+}
+
+void add_collect_train(CLI::App& collect_cmd, Commands& out) {
+  auto a = std::make_shared<CollectTrainArgs>();
+  collect::CollectTrainOptions& o = a->options;
+  CLI::App* cmd = collect_cmd.add_subcommand("train", "Online SAC (N = 2, rlkit settings), checkpointing policies");
+  a->env = cmd->add_option("env", o.env, "halfcheetah, hopper or walker2d");
+  a->steps = cmd->add_option("--steps", o.steps, "Env steps (one update each)")->capture_default_str()->check(positive());
+  a->out = cmd->add_option("--out", o.out_dir, "Run directory (must not exist unless --overwrite)");
+  a->threads = cmd->add_option("--threads", o.threads, "Threads (0 = all cores)")->capture_default_str();
+  a->fixed_by_the_run = {
+      cmd->add_option("--seed", o.seed, "Seed")->capture_default_str(),
+      cmd->add_option("--start-steps", o.start_steps, "Uniform-random warm-up steps")->capture_default_str()->check(non_negative()),
+      cmd->add_option("--buffer-size", o.buffer_size, "Replay capacity: updates sample from the newest this many transitions (rlkit's 1e6)")->capture_default_str()->check(positive()),
+      cmd->add_option("--checkpoint-every", o.checkpoint_every, "Steps between evaluated checkpoints")->capture_default_str()->check(positive()),
+      cmd->add_option("--state-every", o.state_every, "Steps between saved states for --resume (at the next episode end)")->capture_default_str()->check(positive()),
+      cmd->add_option("--eval-episodes", o.eval_episodes, "Episodes per evaluation")->capture_default_str()->check(positive()),
+      cmd->add_option("--hidden", a->hidden, "Hidden sizes of actor and critics")->capture_default_str()};
+  // Its default depends on the env, so only a given value replaces the options' own.
+  a->medium_return_option = cmd->add_option("--medium-return", a->medium_return, "Return that makes the medium policy (default: 1/3 of D4RL's expert reference)");
+  a->fixed_by_the_run.push_back(a->medium_return_option);
+  a->fixed_by_the_run.push_back(cmd->add_flag("--overwrite", o.overwrite, "Replace an existing run directory"));
+  cmd->add_option("--resume", a->resume, "Continue the run in this directory from its last saved state, exactly (with --steps: to that many steps)");
+  cmd->footer("SIGINT/SIGTERM save the state at the end of the current episode and stop (exit 130/143); "
+              "edac collect train --resume DIR continues exactly.");
+  out.push_back({cmd, [a] { return run_collect_train(*a); }});
+}
+
+void add_collect_dataset(CLI::App& collect_cmd, Commands& out) {
+  auto o = std::make_shared<collect::CollectDatasetOptions>();
+  CLI::App* cmd = collect_cmd.add_subcommand("dataset", "Write one D4RL-style dataset");
+  cmd->add_option("env", o->env, "halfcheetah, hopper or walker2d")->required();
+  cmd->add_option("kind", o->kind, "random, medium, expert, medium-expert, medium-replay, full-replay")->required();
+  cmd->add_option("--out", o->out, "Output HDF5 file (must not exist unless --overwrite)")->required();
+  cmd->add_option("--size", o->size, "Rows (medium-expert: twice this)")->capture_default_str()->check(positive());
+  cmd->add_option("--seed", o->seed, "Seed")->capture_default_str();
+  cmd->add_option("--medium-policy", o->medium_policy, "Actor file of the medium policy (default: the shipped policies/<env>/medium.safetensors)");
+  cmd->add_option("--expert-policy", o->expert_policy, "Actor file of the expert policy (default: the shipped policies/<env>/expert.safetensors)");
+  cmd->add_option("--run", o->run_dir, "A collect train directory (replay kinds)");
+  cmd->add_option("--envs", o->num_envs, "Parallel env copies (0 = all cores); the data does not depend on it")->capture_default_str();
+  cmd->add_flag("--overwrite", o->overwrite, "Replace an existing file");
+  out.push_back({cmd, [o] { return run_collect_dataset(*o); }});
+}
+
+}  // namespace
+
+void add_collect_commands(CLI::App& root, Commands& out) {
+  CLI::App* collect_cmd = root.add_subcommand("collect", "Make D4RL-style datasets on our environments");
+  collect_cmd->require_subcommand(1);
+  add_collect_train(*collect_cmd, out);
+  add_collect_dataset(*collect_cmd, out);
+}
+
+}  // namespace edac::cli

@@ -1,0 +1,32 @@
+// The configuration of a new run from its sources: defaults, then a preset, then a YAML file,
+// then key/value overrides, validated where it is still known which line or flag set each key.
+// (A resumed run takes its config from its run directory: see train::resume.)
+#pragma once
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "train/config.h"
+
+namespace edac::train {
+
+struct ConfigSources {
+  std::string preset;       // a built-in preset name ("edac/hopper-medium"); empty: none
+  std::string config_file;  // a YAML file; empty: none
+  std::vector<std::pair<std::string, std::string>> overrides;  // (key, value), applied last, in order
+};
+
+struct ResolvedConfig {
+  TrainConfig config;     // validated; resolve_defaults not yet applied (train() does that)
+  ConfigOrigins origins;  // where each key that is not at its default was set
+  std::vector<std::string> notes;  // accepted-but-unused keys and the like
+};
+
+// Applies the sources in order and validates. `on_note`, if given, gets each note once all
+// sources are applied but before validation, so that a note (say, about an ignored key) is
+// still seen when validation then fails. Throws edac::Error pointing at the source to fix.
+ResolvedConfig resolve_new_run(const ConfigSources& sources,
+                               const std::function<void(const std::string&)>& on_note = {});
+
+}  // namespace edac::train
