@@ -1,5 +1,10 @@
 #include "train/resolve.h"
 
+#include <algorithm>
+#include <filesystem>
+
+#include "core/error.h"
+
 namespace edac::train {
 
 ResolvedConfig resolve_new_run(const ConfigSources& sources, const std::function<void(const std::string&)>& on_note) {
@@ -11,6 +16,32 @@ ResolvedConfig resolve_new_run(const ConfigSources& sources, const std::function
   if (on_note)
     for (const auto& note : r.notes) on_note(note);
   validate(r.config, r.origins);
+  return r;
+}
+
+ResumedConfig resolve_resume(const std::string& run_dir,
+                             const std::vector<std::pair<std::string, std::string>>& overrides) {
+  const std::string config_path = (std::filesystem::path(run_dir) / "config.yaml").string();
+  std::error_code ec;
+  if (!std::filesystem::exists(config_path, ec)) throw Error(run_dir + ": not a run directory (no config.yaml)");
+  ResumedConfig r;
+  TrainConfig& c = r.config;
+  std::vector<std::string> notes;
+  ConfigOrigins origins;
+  apply_yaml_file(c, config_path, notes, &origins);
+  const std::string fingerprint = config_fingerprint(c);
+  for (const auto& [key, value] : overrides) {
+    std::string k = key;
+    std::replace(k.begin(), k.end(), '-', '_');
+    if (k != "threads" && k != "eval_envs" && k != "progress" && k != "num_epochs" && k != "keep_checkpoints")
+      throw Error("--" + key + ": cannot be changed on --resume (only threads, eval_envs, progress, keep_checkpoints "
+                  "and num_epochs can); start a new run for other settings");
+    apply_override(c, k, value, notes, &origins);
+    r.changed_by_overrides = true;
+  }
+  validate(c, origins);
+  if (config_fingerprint(c) != fingerprint) throw Error("internal: resume overrides changed the fingerprint");
+  c.run_dir = run_dir;
   return r;
 }
 

@@ -1,6 +1,7 @@
-// The configuration of a new run from its sources: defaults, then a preset, then a YAML file,
-// then key/value overrides, validated where it is still known which line or flag set each key.
-// (A resumed run takes its config from its run directory: see train::resume.)
+// Where a run's config comes from, in one place: a new run's from its sources (defaults, then a
+// preset, then a YAML file, then key/value overrides), a resumed run's from its run directory's
+// config.yaml with the few overrides a resume allows; both validated where it is still known
+// which line or flag set each key.
 #pragma once
 #include <functional>
 #include <string>
@@ -28,5 +29,15 @@ struct ResolvedConfig {
 // still seen when validation then fails. Throws edac::Error pointing at the source to fix.
 ResolvedConfig resolve_new_run(const ConfigSources& sources,
                                const std::function<void(const std::string&)>& on_note = {});
+
+struct ResumedConfig {
+  TrainConfig config;           // config.yaml with the overrides, validated; run_dir set
+  bool changed_by_overrides = false;  // config.yaml is rewritten once the checkpoint is known good
+};
+
+// config.yaml of `run_dir` with `overrides`, which may change only what does not change
+// results (threads, eval_envs, progress, keep_checkpoints) and num_epochs (to extend a run).
+ResumedConfig resolve_resume(const std::string& run_dir,
+                             const std::vector<std::pair<std::string, std::string>>& overrides);
 
 }  // namespace edac::train

@@ -33,6 +33,7 @@
 #include "train/dataset.h"
 #include "train/number_text.h"
 #include "train/progress.h"
+#include "train/resolve.h"
 
 namespace edac::train {
 namespace fs = std::filesystem;
@@ -334,30 +335,12 @@ TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& h
 
 TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::string, std::string>>& overrides,
                    const TrainHooks& hooks) {
-  const std::string config_path = (fs::path(run_dir) / "config.yaml").string();
-  std::error_code ec;
-  if (!fs::exists(config_path, ec)) throw Error(run_dir + ": not a run directory (no config.yaml)");
-  const io::RunDirectoryLock lock(run_dir);
-  TrainConfig c;
-  std::vector<std::string> notes;
-  ConfigOrigins origins;
-  apply_yaml_file(c, config_path, notes, &origins);
-  const std::string fingerprint = config_fingerprint(c);
-  bool config_changed = false;
-  for (const auto& [key, value] : overrides) {
-    std::string k = key;
-    std::replace(k.begin(), k.end(), '-', '_');
-    if (k != "threads" && k != "eval_envs" && k != "progress" && k != "num_epochs" && k != "keep_checkpoints")
-      throw Error("--" + key + ": cannot be changed on --resume (only threads, eval_envs, progress, keep_checkpoints "
-                  "and num_epochs can); start a new run for other settings");
-    apply_override(c, k, value, notes, &origins);
-    config_changed = true;
-  }
-  validate(c, origins);
-  if (config_fingerprint(c) != fingerprint) throw Error("internal: resume overrides changed the fingerprint");
-  c.run_dir = run_dir;
-  check_memory(c, env::env_spec(c.env_name));
-  return run_loop(c, prepare_data(c, env::env_spec(c.env_name)), run_dir, true, config_changed, hooks);
+  if (!fs::exists(fs::path(run_dir) / "config.yaml")) throw Error(run_dir + ": not a run directory (no config.yaml)");
+  const io::RunDirectoryLock lock(run_dir);  // before config.yaml is read: a running run may still rewrite it
+  const ResumedConfig r = resolve_resume(run_dir, overrides);
+  check_memory(r.config, env::env_spec(r.config.env_name));
+  return run_loop(r.config, prepare_data(r.config, env::env_spec(r.config.env_name)), run_dir, true,
+                  r.changed_by_overrides, hooks);
 }
 
 }  // namespace edac::train
