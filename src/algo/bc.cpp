@@ -1,5 +1,6 @@
 #include "algo/bc.h"
 
+#include "algo/batch_check.h"
 #include "algo/registry.h"
 
 #include <algorithm>
@@ -33,9 +34,7 @@ BehaviourCloning::BehaviourCloning(const BcConfig& config)
 
 UpdateMetrics BehaviourCloning::update(const Batch<float>& batch) {
   const int B = config_.batch_size, A = config_.act_dim;
-  require(batch.observations.size() == static_cast<std::size_t>(B) * config_.obs_dim &&
-              batch.actions.size() == static_cast<std::size_t>(B) * A,
-          "bc: batch does not have batch_size rows of the configured dimensions");
+  check_batch(batch, B, config_.obs_dim, A, BatchUse::state_action);
   const float* obs = batch.observations.data();
 
   // L = −mean_b log π(a_b|s_b).

@@ -1,5 +1,6 @@
 #include "algo/cql.h"
 
+#include "algo/batch_check.h"
 #include "algo/registry.h"
 
 #include <algorithm>
@@ -199,15 +200,7 @@ void Cql::critic_member(int k, int) {
 
 UpdateMetrics Cql::update(const Batch<float>& batch) {
   const int O = config_.obs_dim;
-  auto check = [&](std::span<const float> field, std::size_t width, const char* name) {
-    if (field.size() != static_cast<std::size_t>(B_) * width)
-      throw Error(std::string("cql: batch ") + name + " does not have batch_size rows of width " + std::to_string(width));
-  };
-  check(batch.observations, O, "observations");
-  check(batch.actions, A_, "actions");
-  check(batch.rewards, 1, "rewards");
-  check(batch.next_observations, O, "next_observations");
-  check(batch.terminals, 1, "terminals");
+  check_batch(batch, B_, O, A_);
 
   draw_noise();
   const float alpha = this->alpha();

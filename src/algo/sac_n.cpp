@@ -1,5 +1,7 @@
 #include "algo/sac_n.h"
 
+#include "algo/batch_check.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -125,30 +127,6 @@ T SacN<T>::alpha() const {
 
 // ---------------------------------------------------------------------------------------
 // Boundary checks: shapes and values, once per update, outside the kernels.
-
-template <class T>
-void SacN<T>::check_batch(const Batch<T>& batch) const {
-  auto check = [&](std::span<const T> field, std::size_t width, const char* name) {
-    const std::size_t expected = static_cast<std::size_t>(B_) * width;
-    if (field.size() != expected)
-      throw Error(std::string("batch ") + name + " has " + std::to_string(field.size()) + " values, expected " +
-                  std::to_string(expected) + " (batch_size " + std::to_string(B_) + " × " + std::to_string(width) +
-                  ")");
-    for (std::size_t i = 0; i < field.size(); ++i)
-      if (!std::isfinite(static_cast<double>(field[i])))
-        throw Error(std::string("non-finite value in batch ") + name + " at row " + std::to_string(i / width) +
-                    ", column " + std::to_string(i % width));
-  };
-  check(batch.observations, obs_dim_, "observations");
-  check(batch.actions, A_, "actions");
-  check(batch.rewards, 1, "rewards");
-  check(batch.next_observations, obs_dim_, "next_observations");
-  check(batch.terminals, 1, "terminals");
-  for (int b = 0; b < B_; ++b)
-    if (batch.terminals[b] != T(0) && batch.terminals[b] != T(1))
-      throw Error("batch terminals must be 0 or 1; row " + std::to_string(b) + " has " +
-                  std::to_string(static_cast<double>(batch.terminals[b])));
-}
 
 template <class T>
 void SacN<T>::check_noise(const UpdateNoise<T>& noise, UpdateOrder order) const {
@@ -454,7 +432,7 @@ UpdateStats SacN<T>::update(const Batch<T>& batch) {
 
 template <class T>
 UpdateStats SacN<T>::update(const Batch<T>& batch, const UpdateNoise<T>& noise) {
-  check_batch(batch);
+  check_batch(batch, B_, obs_dim_, A_);
   check_noise(noise, config_.order);
   UpdateStats stats = config_.order == UpdateOrder::official ? update_official(batch, noise) : update_corl(batch, noise);
   stats.step = ++step_;
@@ -508,7 +486,7 @@ void SacN<T>::gradients_official(const Batch<T>& batch, const UpdateNoise<T>& no
 
 template <class T>
 Gradients<T> SacN<T>::compute_gradients(const Batch<T>& batch, const UpdateNoise<T>& noise) {
-  check_batch(batch);
+  check_batch(batch, B_, obs_dim_, A_);
   check_noise(noise, UpdateOrder::official);  // the gradients are the official order's
   Gradients<T> out;
   gradients_official(batch, noise, alpha(), out.losses, &out.log_alpha);

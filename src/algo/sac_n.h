@@ -140,7 +140,6 @@ class SacN {
     AlignedVector<T> left, seed, grad, q;
   };
 
-  void check_batch(const Batch<T>& batch) const;
   // The corl order needs the third (α) noise set too.
   void check_noise(const UpdateNoise<T>& noise, UpdateOrder order) const;
   void load_inputs(const Batch<T>& batch);
