@@ -68,14 +68,44 @@ configure_file(src/train/presets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/pr
 
 find_package(yaml-cpp REQUIRED)    # Debian's libyaml-cpp-dev 0.7
 
-# The engine: every layer below the command line.
-add_library(edac_engine STATIC
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# edac/version.h: the version macros of the public headers.
+configure_file(include/edac/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/include/edac/version.h @ONLY)
+
+# The policy library (edac::policy, include/edac/policy.h): load an actor file and act. A
+# self-contained static archive (position-independent, so it can also go into a shared
+# object) whose only link dependencies are oneDNN and OpenMP, through nn/gemm: no MuJoCo,
+# HDF5 or yaml-cpp. The engine links it rather than compiling these sources again.
+add_library(edac_policy STATIC
   src/core/error.cpp
   src/core/rng.cpp
-  src/core/thread_pool.cpp
   src/nn/gemm.cpp
   src/nn/mlp.cpp
   src/nn/actor.cpp
+  src/io/safetensors.cpp
+  src/policy/actor_file.cpp
+  src/policy/policy.cpp
+)
+add_library(edac::policy ALIAS edac_policy)
+set_target_properties(edac_policy PROPERTIES EXPORT_NAME policy POSITION_INDEPENDENT_CODE ON)
+target_include_directories(edac_policy PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_include_directories(edac_policy PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src ${DNNL_INCLUDE_DIR})
+target_compile_options(edac_policy PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
+# oneDNN is a plain find_library here; installed, edacConfig.cmake finds it again as edac::dnnl.
+# nlohmann_json is header-only and used inside safetensors.cpp only.
+target_link_libraries(edac_policy PRIVATE
+  $<BUILD_INTERFACE:${DNNL_LIBRARY}> $<INSTALL_INTERFACE:edac::dnnl>
+  OpenMP::OpenMP_CXX Threads::Threads $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+
+# The engine: every layer below the command line (the policy library's sources included, via edac_policy).
+add_library(edac_engine STATIC
+  src/core/thread_pool.cpp
+  src/core/data_file.cpp
   src/nn/critic_ensemble.cpp
   src/nn/adam.cpp
   src/algo/reduction.cpp
@@ -92,36 +122,54 @@ add_library(edac_engine STATIC
   src/env/walker2d.cpp
   src/env/registry.cpp
   src/env/rollout.cpp
+  src/env/public_env.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/env_models.cpp
-  src/io/safetensors.cpp
   src/io/run_lock.cpp
   src/io/state_file.cpp
   src/train/config.cpp
   src/train/train.cpp
   src/io/tensorboard.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/presets.cpp
-  src/policy/actor_file.cpp
   src/collect/collect.cpp
-  src/policy/policy.cpp
   src/eval/actor_policy.cpp
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp
 )
-target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src ${DNNL_INCLUDE_DIR})
+target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(edac_engine SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_compile_options(edac_engine PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
-target_link_libraries(edac_engine PUBLIC ${HDF5_C_LIBRARIES} mujoco::mujoco ${DNNL_LIBRARY} OpenMP::OpenMP_CXX Threads::Threads nlohmann_json::nlohmann_json yaml-cpp)
+target_link_libraries(edac_engine PUBLIC edac_policy ${HDF5_C_LIBRARIES} mujoco::mujoco OpenMP::OpenMP_CXX Threads::Threads nlohmann_json::nlohmann_json yaml-cpp)
 target_compile_definitions(edac_engine PUBLIC EDAC_VERSION="${PROJECT_VERSION}")
+# Where edac::data_file looks for the shipped files: the install's share dir relative to the
+# executable, then this source tree (for the build tree).
+file(RELATIVE_PATH EDAC_BIN_TO_DATA ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR} ${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/edac)
+set_property(SOURCE src/core/data_file.cpp APPEND PROPERTY COMPILE_DEFINITIONS
+  EDAC_BIN_TO_DATA="${EDAC_BIN_TO_DATA}" EDAC_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 
 add_executable(edac src/cli/main.cpp src/cli/train_commands.cpp src/cli/stop_signals.cpp)
 target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11)
 
-# An application embedding a trained policy through the public API.
+# An application embedding a trained policy through the public API (edac/policy.h, edac/env.h).
 add_executable(run_policy examples/run_policy.cpp)
 target_compile_options(run_policy PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(run_policy PRIVATE edac_engine)
+
+# cmake --install: the edac binary, edac::policy with its headers and CMake package, the
+# shipped behaviour policies (found by edac::data_file from <prefix>/share/edac).
+install(TARGETS edac RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS edac_policy EXPORT edacTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(FILES include/edac/policy.h ${CMAKE_CURRENT_BINARY_DIR}/generated/include/edac/version.h
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/edac)
+install(DIRECTORY policies/ DESTINATION ${CMAKE_INSTALL_DATADIR}/edac/policies)
+set(EDAC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/edac)
+install(EXPORT edacTargets NAMESPACE edac:: DESTINATION ${EDAC_CMAKE_DIR})
+configure_package_config_file(cmake/edacConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/edacConfig.cmake
+  INSTALL_DESTINATION ${EDAC_CMAKE_DIR} PATH_VARS CMAKE_INSTALL_DATADIR)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/edacConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/edacConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/edacConfigVersion.cmake
+  DESTINATION ${EDAC_CMAKE_DIR})
 
 enable_testing()
 add_executable(edac_tests
@@ -165,6 +213,13 @@ foreach(algorithm edac sac-n cql bc)
 endforeach()
 add_test(NAME train_signals COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/train_signal_test.py
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/train_signals)
+# cmake --install into a temporary prefix: an outside CMake project built on find_package(edac)
+# runs a shipped policy without MuJoCo, HDF5 or yaml-cpp; the installed edac runs the main
+# job's steps (collect with the default policy, train, eval) from an empty directory.
+add_test(NAME install_and_use COMMAND /bin/bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/install_test.sh
+  ${CMAKE_COMMAND} ${CMAKE_CURRENT_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CXX_COMPILER} ${CMAKE_GENERATOR}
+  $<BOOL:${EDAC_SANITIZE}>)
+set_tests_properties(install_and_use PROPERTIES TIMEOUT 300)
 # edac collect train stopped at random moments and resumed, or extended: the same bytes.
 add_test(NAME collect_resume COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/collect_resume_test.py
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/collect_resume)

@@ -1,13 +1,11 @@
-// Example: embed a trained policy in a C++ program with <edac/policy.h> and drive the
-// environment with it for one episode.
+// Example: embed a trained policy in a C++ program with the public headers only
+// (<edac/policy.h>, <edac/env.h>) and drive the environment with it for one episode.
 //   build/run_policy policies/hopper/expert.safetensors hopper
+#include <edac/env.h>
 #include <edac/policy.h>
 
 #include <cstdio>
 #include <exception>
-#include <vector>
-
-#include "env/environment.h"
 
 int main(int argc, char** argv) {
   if (argc != 3) {
@@ -16,22 +14,10 @@ int main(int argc, char** argv) {
   }
   try {
     const edac::Policy policy = edac::Policy::load(argv[1]);
-    auto env = edac::env::make_env(argv[2]);
-    std::vector<double> obs = env->reset(0);
-    std::vector<float> obs_f(obs.size());
-    double episode_return = 0;
-    int steps = 0;
-    for (;;) {
-      for (std::size_t i = 0; i < obs.size(); ++i) obs_f[i] = static_cast<float>(obs[i]);
-      const std::vector<float> action = policy.act(obs_f);
-      const auto r = env->step(std::vector<double>(action.begin(), action.end()));
-      episode_return += r.reward;
-      ++steps;
-      if (r.done()) break;
-      obs = r.observation;
-    }
-    std::printf("%s on %s: return %.2f over %d steps (normalised %.2f)\n", argv[1], env->spec().name.c_str(),
-                episode_return, steps, edac::env::normalized_score(env->spec(), episode_return));
+    edac::Env env = edac::Env::make(argv[2]);
+    const edac::EpisodeResult r = edac::run_episode(env, policy, /*seed=*/0);
+    std::printf("%s on %s: return %.2f over %d steps (normalised %.2f)\n", argv[1], env.name().c_str(),
+                r.episode_return, r.length, r.normalized_score);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -1,11 +1,16 @@
 // The public C++ policy API: what an application embedding a trained policy relies on.
+#include <edac/env.h>
 #include <edac/policy.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
+#include "core/data_file.h"
+#include "core/error.h"
 #include "core/rng.h"
 #include "nn/actor.h"
 #include "policy/actor_file.h"
@@ -66,6 +71,65 @@ TEST(PolicyApi, BadInputIsAnExceptionWithTheReason) {
   nan_obs[4] = std::nanf("");
   EXPECT_THROW(policy.act(nan_obs), std::runtime_error);
   EXPECT_THROW(Policy::load(path + ".missing"), std::runtime_error);
+}
+
+// run_episode is reset + act + step until done, with the callback after every step.
+TEST(PublicEnv, RunEpisodeIsTheStepLoop) {
+  nn::TanhGaussianActor<float> actor(11, 3, {16});
+  const Policy policy = Policy::load(saved_actor(actor));
+  Env env = Env::make("hopper-medium-v2");
+  EXPECT_EQ(env.name(), "hopper");
+  EXPECT_EQ(env.observation_dim(), 11);
+  EXPECT_EQ(env.action_dim(), 3);
+  int calls = 0;
+  double hook_return = 0;
+  const EpisodeResult r = run_episode(env, policy, 5, [&](const EpisodeStep& s) {
+    EXPECT_EQ(s.t, ++calls);
+    EXPECT_EQ(s.observation.size(), 11u);
+    EXPECT_EQ(s.action.size(), 3u);
+    hook_return += s.result->reward;
+  });
+  EXPECT_EQ(r.length, calls);
+  EXPECT_DOUBLE_EQ(r.episode_return, hook_return);
+  EXPECT_DOUBLE_EQ(r.normalized_score, env.normalized_score(r.episode_return));
+
+  std::vector<double> obs = env.reset(5);
+  double manual_return = 0;
+  int steps = 0;
+  for (;;) {
+    const std::vector<float> a = policy.act(std::vector<float>(obs.begin(), obs.end()));
+    const EnvStep step = env.step(std::vector<double>(a.begin(), a.end()));
+    manual_return += step.reward;
+    ++steps;
+    if (step.done()) break;
+    obs = step.observation;
+  }
+  EXPECT_EQ(steps, r.length);
+  EXPECT_DOUBLE_EQ(manual_return, r.episode_return);
+
+  nn::TanhGaussianActor<float> wrong(17, 6, {8});
+  EXPECT_THROW(run_episode(env, Policy::load(saved_actor(wrong)), 0), std::runtime_error);
+  EXPECT_THROW(Env::make("pendulum"), std::runtime_error);
+}
+
+TEST(DataFile, EnvironmentFolderFirstThenTheShippedFiles) {
+  const auto dir = std::filesystem::temp_directory_path() / ("edac_data_dir_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir / "policies");
+  std::ofstream(dir / "policies" / "x.txt") << "x";
+  ::setenv("EDAC_DATA_DIR", dir.c_str(), 1);
+  EXPECT_EQ(data_file("policies/x.txt"), (dir / "policies" / "x.txt").string());
+  // Not in EDAC_DATA_DIR: the source tree's (this test runs from the build tree).
+  EXPECT_TRUE(std::filesystem::exists(data_file("policies/hopper/medium.safetensors")));
+  try {
+    data_file("policies/none.safetensors");
+    FAIL();
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find((dir / "policies/none.safetensors").string()), std::string::npos) << m;
+    EXPECT_NE(m.find("share/edac/policies/none.safetensors"), std::string::npos) << m;
+  }
+  ::unsetenv("EDAC_DATA_DIR");
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

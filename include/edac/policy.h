@@ -8,7 +8,19 @@
 // Errors (a missing or malformed file, an observation of the wrong length or with non-finite
 // values) throw std::runtime_error with the reason. A Policy is not thread-safe: give each
 // thread its own copy.
+//
+// Threads: the policy sets no global thread state. Its matrix products are oneDNN's sgemm,
+// whose threading runtime is OpenMP, so each act() uses the calling thread's OpenMP settings
+// (OMP_NUM_THREADS, or what the application set with omp_set_num_threads). One observation is
+// a small product, fastest on one thread: an application that acts from several threads at
+// once, or wants no OpenMP worker threads, calls omp_set_num_threads(1) on those threads (or
+// runs with OMP_NUM_THREADS=1).
+//
+// Building against it: find_package(edac) and link edac::policy (docs/install.md); inside the
+// edac build tree, the target edac_policy.
 #pragma once
+#include <edac/version.h>
+
 #include <map>
 #include <memory>
 #include <span>

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "algo/sac_n.h"
+#include "core/data_file.h"
 #include "core/error.h"
 #include "core/text.h"
 #include "core/thread_pool.h"
@@ -548,8 +549,8 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
 
   auto policy_for = [&](const std::string& given, const char* which) {
     if (!given.empty()) return given;
-    throw Error("the " + o.kind + " dataset needs a " + which + " policy: pass --" + which +
-                "-policy FILE (the shipped ones are policies/" + env_name + "/" + which + ".safetensors)");
+    // The shipped one, wherever edac is installed or built (an Error lists where it looked).
+    return data_file("policies/" + env_name + "/" + which + ".safetensors");
   };
   const env::EnvSpec spec = env::env_spec(env_name);
   if (o.kind == "random" || o.kind == "medium" || o.kind == "expert") {

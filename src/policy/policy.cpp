@@ -5,7 +5,6 @@
 
 #include "core/error.h"
 #include "nn/actor.h"
-#include "nn/gemm.h"
 #include "policy/actor_file.h"
 
 namespace edac {
@@ -30,7 +29,6 @@ Policy& Policy::operator=(Policy&&) noexcept = default;
 Policy::~Policy() = default;
 
 Policy Policy::load(const std::string& path) {
-  nn::init_kernel_thread();  // the GEMMs run on the calling thread
   std::map<std::string, std::string> metadata;
   auto actor = policy::load_actor(path, &metadata);
   return Policy(std::make_unique<Impl>(std::move(actor), std::move(metadata)));
