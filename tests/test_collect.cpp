@@ -259,10 +259,12 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   EXPECT_EQ(data::read_d4rl(o.out).rewards.back(), capped_buffer.rewards[999]);
   o.run_dir = run_dir.string();
 
+  // Without a policy file, the shipped expert is used (found from any working directory).
   o.kind = "expert";
   o.expert_policy.clear();
   o.out = (dir / "x.hdf5").string();
-  EXPECT_THROW(collect::collect_dataset(o), Error);
+  collect::collect_dataset(o);
+  EXPECT_EQ(data::read_d4rl(o.out).metadata.at("policy"), "expert.safetensors");
   o.kind = "superb";
   EXPECT_THROW(collect::collect_dataset(o), Error);
 }

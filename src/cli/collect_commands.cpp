@@ -78,26 +78,7 @@ int run_collect_train(const CollectTrainArgs& a) {
                               options.out_dir);
 }
 
-// The shipped behaviour policy for env and kind: policies/<env>/<kind>.safetensors in the
-// current directory, else beside the executable's build folder (the repository root).
-std::string shipped_policy(const std::string& env, const std::string& kind) {
-  namespace fs = std::filesystem;
-  const fs::path rel = fs::path("policies") / env::resolve_env_name(env) / (kind + ".safetensors");
-  if (fs::exists(rel)) return rel.string();
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    for (fs::path dir = exe.parent_path(); !dir.empty() && dir != dir.root_path(); dir = dir.parent_path())
-      if (fs::exists(dir / rel)) return (dir / rel).string();
-  }
-  return "";
-}
-
-int run_collect_dataset(collect::CollectDatasetOptions o) {
-  const bool needs_medium = o.kind == "medium" || o.kind == "medium-expert";
-  const bool needs_expert = o.kind == "expert" || o.kind == "medium-expert";
-  if (needs_medium && o.medium_policy.empty()) o.medium_policy = shipped_policy(o.env, "medium");
-  if (needs_expert && o.expert_policy.empty()) o.expert_policy = shipped_policy(o.env, "expert");
+int run_collect_dataset(const collect::CollectDatasetOptions& o) {
   const auto r = collect::collect_dataset(o);
   std::printf("%s: %s-%s, %lld rows, %lld complete episodes, mean return %.2f\n", o.out.c_str(), o.env.c_str(),
               o.kind.c_str(), static_cast<long long>(r.rows), static_cast<long long>(r.episodes), r.mean_return);
