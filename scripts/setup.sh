@@ -19,7 +19,7 @@ done
 
 packages=(
   build-essential cmake ninja-build pkg-config
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev
   libdnnl-dev            # oneDNN: the GEMM provider
   libmujoco-dev          # MuJoCo 2.2.2: the environments
   libqhull-dev           # named by libmujoco-dev's CMake package
