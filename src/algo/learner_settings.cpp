@@ -1,26 +1,16 @@
 #include "algo/learner_settings.h"
 
-#include <charconv>
 #include <cmath>
 
 #include "algo/reduction.h"
 #include "core/error.h"
+#include "core/number_text.h"
 
 namespace edac::algo {
 namespace {
 
 using Problem = std::optional<SettingProblem>;
 using S = LearnerSettings;
-
-// The shortest text that reads back to the same double, as YAML would write it (1.0, .inf).
-std::string yaml_real(double v) {
-  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
-  char text[32];
-  const auto end = std::to_chars(text, text + sizeof text, v).ptr;
-  std::string s(text, end);
-  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
-  return s;
-}
 
 bool positive(double v) { return std::isfinite(v) && v > 0; }
 bool unit_interval(double v) { return std::isfinite(v) && v >= 0 && v <= 1; }
@@ -94,7 +84,7 @@ const std::vector<SettingKey>& learner_keys() {
       {"cql_clip_diff_min", &S::cql_clip_diff_min, "CQL: lower clip of the penalty gap",
        [](const S& s) -> Problem {
          if (s.cql_clip_diff_min < s.cql_clip_diff_max) return std::nullopt;
-         return SettingProblem{"cql_clip_diff_min", "must be below cql_clip_diff_max (" + yaml_real(s.cql_clip_diff_max) + ")"};
+         return SettingProblem{"cql_clip_diff_min", "must be below cql_clip_diff_max (" + format_real(s.cql_clip_diff_max) + ")"};
        }},
       {"cql_clip_diff_max", &S::cql_clip_diff_max, "CQL: upper clip of the penalty gap", [](const S&) { return Problem(); }},
       {"backup_entropy", &S::backup_entropy, "CQL: subtract alpha log pi in the target", [](const S&) { return Problem(); }},

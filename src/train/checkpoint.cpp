@@ -12,7 +12,7 @@
 #include "io/safetensors.h"
 #include "io/state_file.h"
 #include "policy/actor_file.h"
-#include "train/number_text.h"
+#include "core/number_text.h"
 
 namespace edac::train {
 namespace fs = std::filesystem;

@@ -15,6 +15,7 @@
 
 #include "algo/registry.h"
 #include "core/error.h"
+#include "core/number_text.h"
 #include "core/text.h"
 
 namespace edac::train {
@@ -160,15 +161,6 @@ OptionType type_of(const Field& f) {
     case 4: return OptionType::text;
     default: return OptionType::optional_real;
   }
-}
-
-// The shortest text that reads back to the same double (0.0003, not 0.00029999999999999997).
-std::string format_real(double v) {
-  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
-  std::string s = nlohmann::json(v).dump();
-  // Keep a float recognisable as one (YAML readers), without changing its value.
-  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
-  return s;
 }
 
 std::string value_text(const TrainConfig& c, const Field& f) {

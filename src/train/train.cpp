@@ -31,7 +31,7 @@
 #include "io/tensorboard.h"
 #include "train/checkpoint.h"
 #include "train/dataset.h"
-#include "train/number_text.h"
+#include "core/number_text.h"
 #include "train/progress.h"
 #include "train/resolve.h"
 
