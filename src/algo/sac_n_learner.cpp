@@ -1,6 +1,8 @@
 // SacN<float> behind the Learner interface, and the registry entries of `edac` and `sac-n`:
 // one learner, two names, since SAC-N is EDAC with eta = 0.
 #include <cmath>
+#include <functional>
+#include <string>
 
 #include "algo/registry.h"
 #include "algo/sac_n.h"
@@ -72,42 +74,43 @@ double sac_n_bytes(const LearnerSettings& c, const LearnerContext& context) {
   return network_bytes(1, actor, B, layers, width) + network_bytes(c.num_critics, critic, B, layers, width);
 }
 
-}  // namespace
-
-LearnerEntry edac_entry() {
+// The two names differ only in eta's default and the check that goes with it.
+LearnerEntry sac_n_family_entry(std::string name, std::string summary, double default_eta,
+                                std::function<std::optional<SettingProblem>(const LearnerSettings&)> validate) {
   LearnerEntry e;
-  e.name = "edac";
-  e.summary = "EDAC: N critics with a pessimistic reduction and the ensemble gradient-diversity term (eta)";
+  e.name = std::move(name);
+  e.summary = std::move(summary);
   e.keys = kSacNKeys;
-  e.resolve_defaults = [](LearnerSettings& s) {
-    if (!s.eta) s.eta = 1.0;
+  e.resolve_defaults = [default_eta](LearnerSettings& s) {
+    if (!s.eta) s.eta = default_eta;
   };
-  e.validate = [](const LearnerSettings& s) -> std::optional<SettingProblem> {
-    if (s.num_critics < 2 && s.eta.value_or(1.0) != 0)
-      return SettingProblem{"num_critics", "must be at least 2 for EDAC with eta > 0 (the diversity term compares critics)"};
-    return std::nullopt;
-  };
+  e.validate = std::move(validate);
   e.make = make_sac_n;
   e.estimated_bytes = sac_n_bytes;
   return e;
 }
 
+}  // namespace
+
+LearnerEntry edac_entry() {
+  return sac_n_family_entry(
+      "edac", "EDAC: N critics with a pessimistic reduction and the ensemble gradient-diversity term (eta)", 1.0,
+      [](const LearnerSettings& s) -> std::optional<SettingProblem> {
+        if (s.num_critics < 2 && s.eta.value_or(1.0) != 0)
+          return SettingProblem{"num_critics",
+                                "must be at least 2 for EDAC with eta > 0 (the diversity term compares critics)"};
+        return std::nullopt;
+      });
+}
+
 LearnerEntry sac_n_entry() {
-  LearnerEntry e;
-  e.name = "sac-n";
-  e.summary = "SAC-N: N critics with a pessimistic reduction (EDAC with eta = 0)";
-  e.keys = kSacNKeys;
-  e.resolve_defaults = [](LearnerSettings& s) {
-    if (!s.eta) s.eta = 0.0;
-  };
-  e.validate = [](const LearnerSettings& s) -> std::optional<SettingProblem> {
-    if (s.eta && *s.eta != 0)
-      return SettingProblem{"eta", "must be 0 for sac-n (SAC-N is EDAC with eta = 0); use algorithm edac for eta > 0"};
-    return std::nullopt;
-  };
-  e.make = make_sac_n;
-  e.estimated_bytes = sac_n_bytes;
-  return e;
+  return sac_n_family_entry(
+      "sac-n", "SAC-N: N critics with a pessimistic reduction (EDAC with eta = 0)", 0.0,
+      [](const LearnerSettings& s) -> std::optional<SettingProblem> {
+        if (s.eta && *s.eta != 0)
+          return SettingProblem{"eta", "must be 0 for sac-n (SAC-N is EDAC with eta = 0); use algorithm edac for eta > 0"};
+        return std::nullopt;
+      });
 }
 
 }  // namespace edac::algo

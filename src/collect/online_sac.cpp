@@ -190,12 +190,10 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
   std::int64_t next_state_step = (s.step / o.state_every + 1) * o.state_every;
   bool stop = false;
   // One env step: into the buffer, one update, and at the episode's end the state file.
+  const env::StepHook record = record_rows(buffer, spec.max_episode_steps);
   const env::StepHook on_step = [&](const env::StepRecord& r) {
     ++step;
-    bool terminal = false, timeout = false;
-    mark(*r.result, r.t, spec.max_episode_steps, terminal, timeout);
-    buffer.append(r.observation.data(), r.action.data(), r.result->reward, r.result->observation.data(), terminal,
-                  timeout, r.before->qpos.data(), r.before->qvel.data(), r.log_prob);
+    record(r);
     const bool episode_ended = r.result->done();
     if (episode_ended) ++s.episode;
 

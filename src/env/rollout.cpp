@@ -127,7 +127,6 @@ std::vector<EpisodeResult> EpisodeRunner::run(int first, int count, std::uint64_
 EvaluationResult evaluate(const std::string& env_name, const PolicyFactory& make_policy, int episodes,
                           std::uint64_t seed, int num_envs, const std::function<void()>& on_thread_start) {
   require(episodes >= 1, "episodes must be at least 1 (got " + std::to_string(episodes) + ")");
-  require(num_envs >= 1, "the number of parallel envs must be at least 1 (got " + std::to_string(num_envs) + ")");
   EpisodeRunner runner(env_name, make_policy, std::min(num_envs, episodes), on_thread_start);
   EvaluationResult result;
   result.env = runner.spec().name;
