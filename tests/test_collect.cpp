@@ -234,8 +234,8 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   auto capped_options = tiny_train(capped_dir, 2);
   capped_options.buffer_size = 800;
   collect::collect_train(capped_options);
-  EXPECT_NE(policy::load_actor((capped_dir / "policies/step_00002500.safetensors").string()).params,
-            policy::load_actor((run_dir / "policies/step_00002500.safetensors").string()).params);
+  EXPECT_NE(policy::load_actor((capped_dir / "policies/step_000002500.safetensors").string()).params,
+            policy::load_actor((run_dir / "policies/step_000002500.safetensors").string()).params);
   const auto capped_buffer = data::read_d4rl((capped_dir / "buffer.hdf5").string());
   const auto uncapped_buffer = data::read_d4rl((run_dir / "buffer.hdf5").string());
   ASSERT_EQ(capped_buffer.rows, 2500);

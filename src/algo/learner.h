@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/rng.h"
+#include "core/state_visitor.h"
 #include "nn/actor.h"
 #include "nn/adam.h"
 
@@ -23,16 +24,8 @@ struct Batch {
 // Named scalar results of one update (losses, temperature, Q statistics), in a fixed order.
 using UpdateMetrics = std::vector<std::pair<std::string, double>>;
 
-// Visits every piece of a learner's state by name. Saving copies out, loading copies in; the
-// names and sizes are the learner's contract with its checkpoints.
-class StateVisitor {
- public:
-  virtual ~StateVisitor() = default;
-  virtual void tensor(const std::string& name, std::span<float> values) = 0;
-  virtual void counter(const std::string& name, long long& value) = 0;
-  virtual void scalar(const std::string& name, float& value) = 0;
-  virtual void rng(const std::string& name, Rng& rng) = 0;
-};
+// A learner's state is visited field by field (core/state_visitor.h) for its checkpoints.
+using edac::StateVisitor;
 
 // One Adam state as `name.m`, `name.v` and the counter `name.step`, the same in every learner.
 inline void visit_adam(StateVisitor& visitor, const std::string& name, nn::AdamState<float>& state) {

@@ -21,13 +21,16 @@
 #include "io/run_lock.h"
 #include "io/safetensors.h"
 #include "io/state_file.h"
+#include "core/state_visitor.h"
 
 namespace edac::collect {
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kCollectStateFormat = "edac-collect-state-v1";
+// v2: the run's fields as "run.<name>" through the shared codec (io/state_file.h); v1 states,
+// keyed by hand, are refused with the format named.
+constexpr const char* kCollectStateFormat = "edac-collect-state-v2";
 constexpr const char* kStateFile = "state.safetensors";
 
 // Everything a resumed collect_train needs beyond the learner and the buffer. Saved only at
@@ -40,6 +43,37 @@ struct CollectState {
   CollectTrainResult result;
   double seconds = 0;         // training time before this process
   std::int64_t log_bytes = 0;  // training_log.jsonl up to this state
+
+  // Every field by name, stored as "run.<name>". The checkpoint records keep step and
+  // evaluation; their files are where io::step_file_name puts them.
+  void visit(StateVisitor& v) {
+    visit_integer(v, "step", step);
+    visit_integer(v, "episode", episode);
+    v.rng("rng.sampling", sampler);
+    v.rng("rng.random_actions", random);
+    v.rng("rng.behaviour_noise", noise);
+    nlohmann::json records = nlohmann::json::array();
+    for (const auto& c : result.checkpoints)
+      records.push_back({c.step, io::double_bits(c.eval_return), io::double_bits(c.normalized_score)});
+    std::string records_text = records.dump();
+    v.text("checkpoints", records_text);
+    result.checkpoints.clear();
+    try {
+      for (const auto& item : nlohmann::json::parse(records_text)) {
+        CheckpointRecord rec;
+        rec.step = item.at(0).get<std::int64_t>();
+        rec.eval_return = io::bits_double(item.at(1).get<std::string>(), "run.checkpoints");
+        rec.normalized_score = io::bits_double(item.at(2).get<std::string>(), "run.checkpoints");
+        result.checkpoints.push_back(rec);
+      }
+    } catch (const nlohmann::json::exception&) {
+      throw Error("metadata 'run.checkpoints' is malformed");
+    }
+    visit_integer(v, "medium_step", result.medium_step);
+    visit_integer(v, "expert_step", result.expert.step);
+    v.real("seconds", seconds);
+    visit_integer(v, "log_bytes", log_bytes);
+  }
 };
 
 nlohmann::json options_json(const CollectTrainOptions& o, double medium_return) {
@@ -91,16 +125,10 @@ const BufferArray kBufferArrays[] = {
     {"timeouts", nullptr, &D::timeouts, nullptr},
 };
 
-std::string policy_file_name(std::int64_t step) {
-  char name[64];
-  std::snprintf(name, sizeof(name), "step_%08lld.safetensors", static_cast<long long>(step));
-  return name;
-}
-
 void save_state(const fs::path& dir, const CollectTrainOptions& o, double medium_return, algo::SacNLearner& learner,
                 const data::DatasetBuilder& buffer, const CollectState& s, double seconds) {
   io::TensorFile f;
-  io::save_learner_state(learner, f);
+  io::save_fields(f, "learner", [&](StateVisitor& v) { learner.visit_state(v); });
   const data::D4rlDataset& d = buffer.dataset();
   for (const BufferArray& a : kBufferArrays) {
     const std::int64_t width = a.row_width(d);
@@ -111,24 +139,14 @@ void save_state(const fs::path& dir, const CollectTrainOptions& o, double medium
     else t.values.assign((d.*a.flags).begin(), (d.*a.flags).begin() + n);
     f.tensors[std::string("buffer.") + a.name] = std::move(t);
   }
-  nlohmann::json checkpoints = nlohmann::json::array();
-  for (const auto& c : s.result.checkpoints)
-    checkpoints.push_back({c.step, io::double_bits(c.eval_return), io::double_bits(c.normalized_score)});
-  f.metadata["format"] = kCollectStateFormat;
-  f.metadata["edac_version"] = EDAC_VERSION;
-  f.metadata["options"] = options_json(o, medium_return).dump();
-  f.metadata["step"] = std::to_string(s.step);
-  f.metadata["episode"] = std::to_string(s.episode);
-  f.metadata["rng.sampling"] = io::rng_text(s.sampler);
-  f.metadata["rng.random_actions"] = io::rng_text(s.random);
-  f.metadata["rng.behaviour_noise"] = io::rng_text(s.noise);
-  f.metadata["checkpoints"] = checkpoints.dump();
-  f.metadata["medium_step"] = std::to_string(s.result.medium_step);
-  f.metadata["expert_step"] = std::to_string(s.result.expert.step);
-  f.metadata["seconds"] = io::double_bits(seconds);
-  f.metadata["log_bytes"] = std::to_string(s.log_bytes);
-  f.metadata["checksum"] = io::hex64(io::tensor_checksum(f));
-  io::write_safetensors((dir / kStateFile).string(), f);
+  CollectState copy = s;
+  copy.seconds = seconds;
+  std::string options = options_json(o, medium_return).dump();
+  io::save_fields(f, "run", [&](StateVisitor& v) {
+    v.text("options", options);
+    copy.visit(v);
+  });
+  io::write_state_file((dir / kStateFile).string(), f, kCollectStateFormat);
 }
 
 // Online SAC's behaviour: uniform actions from the run's random_actions stream for the first
@@ -209,7 +227,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, double medium_retur
       rec.step = step;
       rec.eval_return = eval.mean_return;
       rec.normalized_score = eval.mean_normalized_score;
-      rec.file = (dir / "policies" / policy_file_name(step)).string();
+      rec.file = (dir / "policies" / io::step_file_name(step)).string();
       std::map<std::string, std::string> meta = base_metadata(spec.name, "checkpoint", o.seed);
       meta["steps"] = std::to_string(step);
       meta["eval_return"] = std::to_string(eval.mean_return);
@@ -322,10 +340,16 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   const io::RunDirectoryLock lock(run_dir);
   io::CheckedStateFile f(path, kCollectStateFormat, "collect state");
 
+  CollectState s;
+  std::string options;
+  io::load_fields(f.file(), path, "run", [&](StateVisitor& v) {
+    v.text("options", options);
+    s.visit(v);
+  });
   CollectTrainOptions o;
   double medium_return = 0;
   try {
-    const auto j = nlohmann::json::parse(f.meta("options"));
+    const auto j = nlohmann::json::parse(options);
     o.env = j.at("env").get<std::string>();
     o.steps = j.at("steps").get<std::int64_t>();
     o.seed = j.at("seed").get<std::uint64_t>();
@@ -338,12 +362,9 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
     o.hidden = j.at("hidden").get<std::vector<int>>();
     medium_return = j.at("medium_return").get<double>();
   } catch (const nlohmann::json::exception&) {
-    throw Error(path + ": metadata 'options' is malformed");
+    throw Error(path + ": metadata 'run.options' is malformed");
   }
   o.out_dir = run_dir;
-  CollectState s;
-  s.step = f.integer("step");
-  s.episode = static_cast<int>(f.integer("episode"));
   if (fs::exists(dir / "collect.json")) {
     // Extending re-runs from the last state (an episode end), so a smaller --steps would overwrite the
     // finished run's later policies and buffer with a shorter run. The finished count is
@@ -371,7 +392,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   const int threads = threads_option > 0 ? threads_option : available_cores();
   ThreadPool pool(threads, nn::init_kernel_thread);
   algo::SacNLearner learner(learner_config(o, spec), pool);
-  io::load_learner_state(learner, f.file(), path);
+  io::load_fields(f.file(), path, "learner", [&](StateVisitor& v) { learner.visit_state(v); });
 
   data::D4rlDataset rows;
   rows.rows = s.step;
@@ -392,28 +413,12 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   }
   data::DatasetBuilder buffer(std::move(rows), o.steps);
 
-  s.sampler = f.rng("rng.sampling");
-  s.random = f.rng("rng.random_actions");
-  s.noise = f.rng("rng.behaviour_noise");
-  s.seconds = f.bits("seconds");
-  s.log_bytes = f.integer("log_bytes");
-  const std::int64_t medium_step = f.integer("medium_step"), expert_step = f.integer("expert_step");
-  try {
-    for (const auto& item : nlohmann::json::parse(f.meta("checkpoints"))) {
-      CheckpointRecord rec;
-      rec.step = item.at(0).get<std::int64_t>();
-      rec.eval_return = io::bits_double(item.at(1).get<std::string>(), path);
-      rec.normalized_score = io::bits_double(item.at(2).get<std::string>(), path);
-      rec.file = (dir / "policies" / policy_file_name(rec.step)).string();
-      if (!fs::exists(rec.file)) throw Error(path + ": the checkpoint policy " + rec.file + " it records is missing");
-      s.result.checkpoints.push_back(rec);
-      if (rec.step == medium_step) s.result.medium = rec;
-      if (rec.step == expert_step) s.result.expert = rec;
-    }
-  } catch (const nlohmann::json::exception&) {
-    throw Error(path + ": metadata 'checkpoints' is malformed");
+  for (CheckpointRecord& rec : s.result.checkpoints) {
+    rec.file = (dir / "policies" / io::step_file_name(rec.step)).string();
+    if (!fs::exists(rec.file)) throw Error(path + ": the checkpoint policy " + rec.file + " it records is missing");
+    if (rec.step == s.result.medium_step) s.result.medium = rec;
+    if (rec.step == s.result.expert.step) s.result.expert = rec;
   }
-  s.result.medium_step = medium_step;
 
   // Back to the files as they were at the state: later checkpoints are redone exactly.
   std::error_code ec;

@@ -1,6 +1,8 @@
 #include "io/state_file.h"
 
+#include <algorithm>
 #include <bit>
+#include <cstdio>
 #include <iomanip>
 #include <sstream>
 
@@ -66,7 +68,12 @@ CheckedStateFile::CheckedStateFile(const std::string& path, const std::string& f
   } catch (const Error& e) {
     throw Error("corrupt " + what + ": " + e.what());
   }
-  if (meta("format") != format) throw Error(path + ": format '" + meta("format") + "', expected " + format);
+  if (meta("format") != format) {
+    const auto version = file_.metadata.find("edac_version");
+    throw Error(path + ": format '" + meta("format") + "', expected " + format + " (written by edac " +
+                (version == file_.metadata.end() ? std::string("?") : version->second) + " " +
+                "in a format this edac does not read; resume it with that edac, or start anew)");
+  }
   if (parse_hex64(meta("checksum"), path) != tensor_checksum(file_))
     throw Error("corrupt " + what + ": " + path + ": the tensor data does not match its checksum");
 }
@@ -77,84 +84,96 @@ const std::string& CheckedStateFile::meta(const std::string& key) const {
   return it->second;
 }
 
-long long CheckedStateFile::integer(const std::string& key) const {
-  const std::string& text = meta(key);
-  std::size_t used = 0;
-  long long v = 0;
-  try {
-    v = std::stoll(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size()) throw Error(path_ + ": metadata '" + key + "' is not an integer");
-  return v;
-}
-
-double CheckedStateFile::bits(const std::string& key) const { return bits_double(meta(key), path_ + ": " + key); }
-
-Rng CheckedStateFile::rng(const std::string& key) const { return rng_from_text(meta(key), path_ + ": " + key); }
-
 namespace {
 
-class SaveVisitor final : public algo::StateVisitor {
+class SaveVisitor final : public StateVisitor {
  public:
-  explicit SaveVisitor(TensorFile& f) : f_(f) {}
+  SaveVisitor(TensorFile& f, const std::string& prefix) : f_(f), prefix_(prefix) { prefix_ += '.'; }
   void tensor(const std::string& name, std::span<float> values) override {
-    f_.tensors["learner." + name] = {{static_cast<std::int64_t>(values.size())}, {values.begin(), values.end()}};
+    f_.tensors[prefix_ + name] = {{static_cast<std::int64_t>(values.size())}, {values.begin(), values.end()}};
   }
-  void counter(const std::string& name, long long& value) override { f_.metadata["learner." + name] = std::to_string(value); }
+  void counter(const std::string& name, long long& value) override { f_.metadata[prefix_ + name] = std::to_string(value); }
   void scalar(const std::string& name, float& value) override {
-    f_.metadata["learner." + name] = double_bits(static_cast<double>(value));
+    f_.metadata[prefix_ + name] = double_bits(static_cast<double>(value));
   }
-  void rng(const std::string& name, Rng& rng) override { f_.metadata["learner." + name] = rng_text(rng); }
+  void real(const std::string& name, double& value) override { f_.metadata[prefix_ + name] = double_bits(value); }
+  void flag(const std::string& name, bool& value) override { f_.metadata[prefix_ + name] = std::string(1, value ? '1' : '0'); }
+  void text(const std::string& name, std::string& value) override { f_.metadata[prefix_ + name] = value; }
+  void rng(const std::string& name, Rng& rng) override { f_.metadata[prefix_ + name] = rng_text(rng); }
 
  private:
   TensorFile& f_;
+  std::string prefix_;
 };
 
-class LoadVisitor final : public algo::StateVisitor {
+class LoadVisitor final : public StateVisitor {
  public:
-  LoadVisitor(const TensorFile& f, const std::string& path) : f_(f), path_(path) {}
+  LoadVisitor(const TensorFile& f, const std::string& path, const std::string& prefix)
+      : f_(f), path_(path), prefix_(prefix) {
+    prefix_ += '.';
+  }
   void tensor(const std::string& name, std::span<float> values) override {
-    const Tensor& t = f_.at("learner." + name, path_);
+    const Tensor& t = f_.at(prefix_ + name, path_);
     if (t.values.size() != values.size())
-      throw Error(path_ + ": tensor 'learner." + name + "' has " + std::to_string(t.values.size()) +
+      throw Error(path_ + ": tensor '" + prefix_ + name + "' has " + std::to_string(t.values.size()) +
                   " values, this config needs " + std::to_string(values.size()) + " (a checkpoint of another config?)");
     std::copy(t.values.begin(), t.values.end(), values.begin());
   }
   void counter(const std::string& name, long long& value) override {
-    const std::string& text = meta("learner." + name);
+    const std::string& text = meta(name);
+    std::size_t used = 0;
     try {
-      value = std::stoll(text);
+      value = std::stoll(text, &used);
     } catch (const std::exception&) {
-      throw Error(path_ + ": metadata 'learner." + name + "' is not an integer");
+      used = 0;
     }
+    if (used == 0 || used != text.size()) throw Error(path_ + ": metadata '" + prefix_ + name + "' is not an integer");
   }
   void scalar(const std::string& name, float& value) override {
-    value = static_cast<float>(bits_double(meta("learner." + name), path_ + ": learner." + name));
+    value = static_cast<float>(bits_double(meta(name), path_ + ": " + prefix_ + name));
   }
-  void rng(const std::string& name, Rng& rng) override { rng = rng_from_text(meta("learner." + name), path_); }
+  void real(const std::string& name, double& value) override { value = bits_double(meta(name), path_ + ": " + prefix_ + name); }
+  void flag(const std::string& name, bool& value) override {
+    const std::string& text = meta(name);
+    if (text != "0" && text != "1") throw Error(path_ + ": metadata '" + prefix_ + name + "' is not 0 or 1");
+    value = text == "1";
+  }
+  void text(const std::string& name, std::string& value) override { value = meta(name); }
+  void rng(const std::string& name, Rng& rng) override { rng = rng_from_text(meta(name), path_ + ": " + prefix_ + name); }
 
  private:
-  const std::string& meta(const std::string& key) {
-    auto it = f_.metadata.find(key);
-    if (it == f_.metadata.end()) throw Error(path_ + ": metadata '" + key + "' is missing");
+  const std::string& meta(const std::string& name) {
+    auto it = f_.metadata.find(prefix_ + name);
+    if (it == f_.metadata.end()) throw Error(path_ + ": metadata '" + prefix_ + name + "' is missing");
     return it->second;
   }
   const TensorFile& f_;
-  std::string path_;
+  std::string path_, prefix_;
 };
 
 }  // namespace
 
-void save_learner_state(algo::Learner& learner, TensorFile& f) {
-  SaveVisitor visitor(f);
-  learner.visit_state(visitor);
+void save_fields(TensorFile& f, const std::string& prefix, const FieldVisit& visit) {
+  SaveVisitor visitor(f, prefix);
+  visit(visitor);
 }
 
-void load_learner_state(algo::Learner& learner, const TensorFile& f, const std::string& path) {
-  LoadVisitor visitor(f, path);
-  learner.visit_state(visitor);
+void load_fields(const TensorFile& f, const std::string& path, const std::string& prefix, const FieldVisit& visit) {
+  LoadVisitor visitor(f, path, prefix);
+  visit(visitor);
+}
+
+void write_state_file(const std::string& path, TensorFile& f, const std::string& format) {
+  f.metadata["format"] = format;
+  f.metadata["edac_version"] = EDAC_VERSION;
+  f.metadata["checksum"] = hex64(tensor_checksum(f));
+  write_safetensors(path, f);
+}
+
+std::string step_file_name(long long step) {
+  char name[64];
+  std::snprintf(name, sizeof name, "step_%09lld.safetensors", step);
+  return name;
 }
 
 }  // namespace edac::io

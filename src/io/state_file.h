@@ -1,14 +1,18 @@
-// Exact, text-safe encodings of run state for checkpoint metadata, shared by `edac train` and
-// `edac collect train`: 64-bit values as hex, doubles by their bits (so a resumed run sees the
-// very same numbers), random streams, a learner's whole state, and a checksum of tensor data.
+// The one codec of run state, shared by `edac train` checkpoints and `edac collect train`
+// states: the fields a visit() names (core/state_visitor.h) stored as "<prefix>.<name>" —
+// tensors as F32 tensors, everything else as exact, text-safe metadata (64-bit values as hex,
+// doubles by their bits, so a resumed run sees the very same numbers; random streams) — one
+// checksum of the tensor data, and one naming of step files.
 #pragma once
 #include <cstdint>
 #include <cstring>
 #include <string>
 #include <vector>
 
-#include "algo/learner.h"
+#include <functional>
+
 #include "core/rng.h"
+#include "core/state_visitor.h"
 #include "io/safetensors.h"
 
 namespace edac::io {
@@ -59,9 +63,6 @@ class CheckedStateFile {
  public:
   CheckedStateFile(const std::string& path, const std::string& format, const std::string& what);
   const std::string& meta(const std::string& key) const;
-  long long integer(const std::string& key) const;
-  double bits(const std::string& key) const;  // a double_bits entry
-  Rng rng(const std::string& key) const;      // an rng_text entry
   TensorFile& file() { return file_; }
 
  private:
@@ -69,10 +70,18 @@ class CheckedStateFile {
   std::string path_, what_;
 };
 
-// The learner's whole state (visit_state) as `learner.*` tensors and metadata of `f`.
-void save_learner_state(algo::Learner& learner, TensorFile& f);
-// Fills the learner from `f`; a missing entry or a size that does not fit is an edac::Error
-// naming `path` and the entry.
-void load_learner_state(algo::Learner& learner, const TensorFile& f, const std::string& path);
+using FieldVisit = std::function<void(StateVisitor&)>;
+
+// Stores the fields `visit` names in `f` as "<prefix>.<name>".
+void save_fields(TensorFile& f, const std::string& prefix, const FieldVisit& visit);
+// Reads them back; a missing or malformed entry, or a tensor of another size, is an
+// edac::Error naming `path` and the entry.
+void load_fields(const TensorFile& f, const std::string& path, const std::string& prefix, const FieldVisit& visit);
+
+// Stamps `format`, the edac version and the checksum into `f`, then writes it atomically.
+void write_state_file(const std::string& path, TensorFile& f, const std::string& format);
+
+// "step_<9 digits>.safetensors": train's step checkpoints and collect's checkpoint policies.
+std::string step_file_name(long long step);
 
 }  // namespace edac::io

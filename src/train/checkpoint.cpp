@@ -11,6 +11,7 @@
 #include "env/environment.h"
 #include "io/safetensors.h"
 #include "io/state_file.h"
+#include "core/state_visitor.h"
 #include "policy/actor_file.h"
 #include "core/number_text.h"
 
@@ -33,34 +34,19 @@ void save_checkpoint(const std::string& path, algo::Learner& learner, const RunS
   meta["task"] = c.env_name;
   meta["algorithm"] = c.algorithm;
   io::TensorFile f = policy::actor_tensors(evaluation_actor(learner, data), meta);
-  io::save_learner_state(learner, f);
-  f.metadata["format"] = kCheckpointFormat;
-  f.metadata["edac_version"] = EDAC_VERSION;
+  io::save_fields(f, "learner", [&](StateVisitor& v) { learner.visit_state(v); });
   f.metadata["config"] = to_yaml(c);
   f.metadata["config_fingerprint"] = config_fingerprint(c);
   f.metadata["dataset_fingerprint"] = data.fingerprint;
   f.metadata["dataset"] = data.path;
-  f.metadata["run.epoch"] = std::to_string(s.epoch);
-  f.metadata["run.update_in_epoch"] = std::to_string(s.update_in_epoch);
-  f.metadata["run.updates"] = std::to_string(learner.step());
-  nlohmann::json sums = nlohmann::json::array();
-  for (std::size_t i = 0; i < s.metric_names.size(); ++i) sums.push_back({s.metric_names[i], io::double_bits(s.metric_sums[i])});
-  f.metadata["run.metric_sums"] = sums.dump();
-  f.metadata["run.sampling_rng"] = io::rng_text(s.sampling_rng);
-  f.metadata["run.has_eval"] = s.has_eval ? "1" : "0";
-  f.metadata["run.last_score"] = io::double_bits(s.last_score);
-  f.metadata["run.last_return"] = io::double_bits(s.last_return);
-  f.metadata["run.best_score"] = io::double_bits(s.best_score);
-  f.metadata["run.best_return"] = io::double_bits(s.best_return);
-  f.metadata["run.best_epoch"] = std::to_string(s.best_epoch);
-  f.metadata["run.metrics_jsonl_bytes"] = std::to_string(s.metrics_jsonl_bytes);
-  f.metadata["run.metrics_csv_bytes"] = std::to_string(s.metrics_csv_bytes);
-  f.metadata["run.timing_bytes"] = std::to_string(s.timing_bytes);
-  f.metadata["run.events_bytes"] = std::to_string(s.events_bytes);
-  f.metadata["run.wall_s"] = io::double_bits(s.wall_s);
+  RunState copy = s;
+  long long updates = learner.step();
+  io::save_fields(f, "run", [&](StateVisitor& v) {
+    copy.visit(v);
+    v.counter("updates", updates);
+  });
   if (std::isfinite(s.last_score)) f.metadata["normalized_score"] = format_number(s.last_score);
-  f.metadata["checksum"] = io::hex64(io::tensor_checksum(f));
-  io::write_safetensors(path, f);
+  io::write_state_file(path, f, kCheckpointFormat);
 }
 
 // Checks that a checkpoint was written by the run's config. The fingerprint decides when it
@@ -94,32 +80,13 @@ std::string load_checkpoint(const std::string& path, algo::Learner& learner, Run
   if (f.meta("dataset_fingerprint") != data.fingerprint)
     throw Error(path + ": trained on a different dataset (fingerprint " + f.meta("dataset_fingerprint") + ", " +
                 data.path + " gives " + data.fingerprint + ")");
-  io::load_learner_state(learner, f.file(), path);
-  s.epoch = static_cast<int>(f.integer("run.epoch"));
-  s.update_in_epoch = static_cast<int>(f.integer("run.update_in_epoch"));
-  s.metric_names.clear();
-  s.metric_sums.clear();
-  try {
-    for (const auto& item : nlohmann::json::parse(f.meta("run.metric_sums"))) {
-      s.metric_names.push_back(item.at(0).get<std::string>());
-      s.metric_sums.push_back(io::bits_double(item.at(1).get<std::string>(), path));
-    }
-  } catch (const nlohmann::json::exception&) {
-    throw Error(path + ": metadata 'run.metric_sums' is malformed");
-  }
-  s.sampling_rng = f.rng("run.sampling_rng");
-  s.has_eval = f.meta("run.has_eval") == "1";
-  s.last_score = f.bits("run.last_score");
-  s.last_return = f.bits("run.last_return");
-  s.best_score = f.bits("run.best_score");
-  s.best_return = f.bits("run.best_return");
-  s.best_epoch = static_cast<int>(f.integer("run.best_epoch"));
-  s.metrics_jsonl_bytes = f.integer("run.metrics_jsonl_bytes");
-  s.metrics_csv_bytes = f.integer("run.metrics_csv_bytes");
-  s.timing_bytes = f.integer("run.timing_bytes");
-  s.events_bytes = f.integer("run.events_bytes");
-  s.wall_s = f.bits("run.wall_s");
-  if (learner.step() != f.integer("run.updates")) throw Error(path + ": update counters disagree");
+  io::load_fields(f.file(), path, "learner", [&](StateVisitor& v) { learner.visit_state(v); });
+  long long updates = 0;
+  io::load_fields(f.file(), path, "run", [&](StateVisitor& v) {
+    s.visit(v);
+    v.counter("updates", updates);
+  });
+  if (learner.step() != updates) throw Error(path + ": update counters disagree");
   return note;
 }
 
@@ -139,10 +106,36 @@ std::vector<std::pair<long long, std::string>> step_checkpoints(const std::strin
   return out;
 }
 
-std::string step_checkpoint_name(long long updates) {
-  char name[64];
-  std::snprintf(name, sizeof name, "step_%09lld.safetensors", updates);
-  return name;
+void RunState::visit(StateVisitor& v) {
+  visit_integer(v, "epoch", epoch);
+  visit_integer(v, "update_in_epoch", update_in_epoch);
+  // The per-epoch sums as [[name, bits], ...], the names in the learner's order.
+  nlohmann::json sums = nlohmann::json::array();
+  for (std::size_t i = 0; i < metric_names.size(); ++i) sums.push_back({metric_names[i], io::double_bits(metric_sums[i])});
+  std::string sums_text = sums.dump();
+  v.text("metric_sums", sums_text);
+  metric_names.clear();
+  metric_sums.clear();
+  try {
+    for (const auto& item : nlohmann::json::parse(sums_text)) {
+      metric_names.push_back(item.at(0).get<std::string>());
+      metric_sums.push_back(io::bits_double(item.at(1).get<std::string>(), "run.metric_sums"));
+    }
+  } catch (const nlohmann::json::exception&) {
+    throw Error("metadata 'run.metric_sums' is malformed");
+  }
+  v.rng("sampling_rng", sampling_rng);
+  v.flag("has_eval", has_eval);
+  v.real("last_score", last_score);
+  v.real("last_return", last_return);
+  v.real("best_score", best_score);
+  v.real("best_return", best_return);
+  visit_integer(v, "best_epoch", best_epoch);
+  v.counter("metrics_jsonl_bytes", metrics_jsonl_bytes);
+  v.counter("metrics_csv_bytes", metrics_csv_bytes);
+  v.counter("timing_bytes", timing_bytes);
+  v.counter("events_bytes", events_bytes);
+  v.real("wall_s", wall_s);
 }
 
 std::string newest_checkpoint(const std::string& run_dir) {

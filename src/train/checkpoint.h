@@ -10,6 +10,7 @@
 
 #include "algo/learner.h"
 #include "core/rng.h"
+#include "core/state_visitor.h"
 #include "nn/actor.h"
 #include "train/config.h"
 #include "train/dataset.h"
@@ -29,6 +30,8 @@ struct RunState {
   int best_epoch = 0;
   long long metrics_jsonl_bytes = 0, metrics_csv_bytes = 0, timing_bytes = 0, events_bytes = 0;
   double wall_s = 0;
+  // Every field by name: the checkpoint stores them as "run.<name>" (io/state_file.h).
+  void visit(StateVisitor& visitor);
 };
 
 // The actor as evaluated and exported: with the dataset's observation normalisation folded in.
@@ -43,7 +46,5 @@ std::string load_checkpoint(const std::string& path, algo::Learner& learner, Run
 
 // The step checkpoints of a run directory, oldest first, by update count.
 std::vector<std::pair<long long, std::string>> step_checkpoints(const std::string& run_dir);
-// checkpoints/step_<updates>.safetensors, the name every step checkpoint has.
-std::string step_checkpoint_name(long long updates);
 
 }  // namespace edac::train

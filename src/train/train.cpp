@@ -163,7 +163,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   };
   // A step checkpoint, keeping only the newest keep_checkpoints.
   auto checkpoint = [&] {
-    write_checkpoint(step_checkpoint_name(learner->step()));
+    write_checkpoint(io::step_file_name(learner->step()));
     auto all = step_checkpoints(run_dir);
     for (std::size_t i = 0; i + c.keep_checkpoints < all.size(); ++i) fs::remove(all[i].second);
   };
