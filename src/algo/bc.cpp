@@ -56,10 +56,7 @@ UpdateMetrics BehaviourCloning::update(const Batch<float>& batch) {
     squared_error += d * d;
   }
 
-  ++adam_.step;
-  const nn::AdamConfig cfg{config_.actor_learning_rate};
-  nn::adam_update(cfg, nn::adam_step_scalars(cfg, adam_.step), actor_.params.size(), actor_.params.data(),
-                  grads_.data(), adam_.m.data(), adam_.v.data());
+  nn::adam_step(adam_, config_.actor_learning_rate, actor_.params.size(), actor_.params.data(), grads_.data());
   ++step_;
   return {{"actor_loss", loss}, {"action_mse", squared_error / (static_cast<double>(B) * A)}};
 }

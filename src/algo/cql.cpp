@@ -272,19 +272,13 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
   // Steps, in CORL's order: α, actor, critics (with the Polyak target update).
   const double log_alpha_before = log_alpha_;
   if (config_.automatic_entropy_tuning) {
-    ++alpha_adam_.step;
-    const nn::AdamConfig cfg{config_.alpha_learning_rate};
-    float g = static_cast<float>(alpha_grad);
-    nn::adam_update(cfg, nn::adam_step_scalars(cfg, alpha_adam_.step), 1, &log_alpha_, &g, alpha_adam_.m.data(),
-                    alpha_adam_.v.data());
+    const float g = static_cast<float>(alpha_grad);
+    nn::adam_step(alpha_adam_, config_.alpha_learning_rate, 1, &log_alpha_, &g);
   }
-  ++actor_adam_.step;
-  const nn::AdamConfig actor_cfg{config_.actor_learning_rate};
-  nn::adam_update(actor_cfg, nn::adam_step_scalars(actor_cfg, actor_adam_.step), actor_.params.size(),
-                  actor_.params.data(), actor_grads_.data(), actor_adam_.m.data(), actor_adam_.v.data());
-  ++critic_adam_.step;
+  nn::adam_step(actor_adam_, config_.actor_learning_rate, actor_.params.size(), actor_.params.data(),
+                actor_grads_.data());
   const nn::AdamConfig critic_cfg{config_.critic_learning_rate};
-  const nn::AdamStepScalars critic_scalars = nn::adam_step_scalars(critic_cfg, critic_adam_.step);
+  const nn::AdamStepScalars critic_scalars = nn::begin_adam_step(critic_adam_, critic_cfg);
   pool_.run(2, [&](std::size_t task, int) {
     const std::size_t P = critics_.member_size(), off = task * P;
     nn::adam_update_with_polyak(critic_cfg, critic_scalars, P, critics_.params.data() + off,

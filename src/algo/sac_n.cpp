@@ -384,20 +384,14 @@ void SacN<T>::actor_gradients(const T* obs, T alpha, T* grads) {
 template <class T>
 void SacN<T>::step_alpha(T grad) {
   if (config_.temperature == TemperatureMode::fixed) return;
-  ++alpha_adam_.step;
-  const nn::AdamConfig cfg{config_.alpha_learning_rate};
-  nn::adam_update(cfg, nn::adam_step_scalars(cfg, alpha_adam_.step), 1, &log_alpha_, &grad, alpha_adam_.m.data(),
-                  alpha_adam_.v.data());
+  nn::adam_step(alpha_adam_, config_.alpha_learning_rate, 1, &log_alpha_, &grad);
   if (config_.temperature == TemperatureMode::learned_with_floor)
     log_alpha_ = std::max(log_alpha_, T(std::log(config_.alpha_min)));
 }
 
 template <class T>
 void SacN<T>::step_actor(const T* grads) {
-  ++actor_adam_.step;
-  const nn::AdamConfig cfg{config_.actor_learning_rate};
-  nn::adam_update(cfg, nn::adam_step_scalars(cfg, actor_adam_.step), actor_.params.size(), actor_.params.data(), grads,
-                  actor_adam_.m.data(), actor_adam_.v.data());
+  nn::adam_step(actor_adam_, config_.actor_learning_rate, actor_.params.size(), actor_.params.data(), grads);
 }
 
 template <class T>
@@ -505,9 +499,8 @@ UpdateStats SacN<T>::update_official(const Batch<T>& batch, const UpdateNoise<T>
 
   // Steps: α → actor → critics, then the Polyak target update (fused with the critic step).
   step_alpha(alpha_grad);
-  ++critic_adam_.step;
-  const nn::AdamConfig critic_cfg{config_.critic_learning_rate};
-  const nn::AdamStepScalars critic_scalars = nn::adam_step_scalars(critic_cfg, critic_adam_.step);
+  const nn::AdamStepScalars critic_scalars =
+      nn::begin_adam_step(critic_adam_, nn::AdamConfig{config_.critic_learning_rate});
   pool_.run(N_ + 1, [&](std::size_t task, int) {
     if (task == 0)
       step_actor(actor_grads_.data());
@@ -548,9 +541,8 @@ UpdateStats SacN<T>::update_corl(const Batch<T>& batch, const UpdateNoise<T>& no
   compute_diversity(stats);
   pool_.run(N_, [&](std::size_t i, int t) { critic_gradients(static_cast<int>(i), scratch_[t], critic_grads_.data()); });
   check_finite(stats, true, false);
-  ++critic_adam_.step;
-  const nn::AdamConfig critic_cfg{config_.critic_learning_rate};
-  const nn::AdamStepScalars critic_scalars = nn::adam_step_scalars(critic_cfg, critic_adam_.step);
+  const nn::AdamStepScalars critic_scalars =
+      nn::begin_adam_step(critic_adam_, nn::AdamConfig{config_.critic_learning_rate});
   pool_.run(N_, [&](std::size_t i, int) { step_critic(static_cast<int>(i), critic_scalars, critic_grads_.data()); });
   return stats;
 }

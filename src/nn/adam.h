@@ -42,6 +42,22 @@ template <class T>
 void adam_update_with_polyak(const AdamConfig& config, const AdamStepScalars& scalars, std::size_t n, T* params,
                              const T* grads, T* m, T* v, T* target, T tau);
 
+// Starts one step of a block: advances its counter and returns the scalars every slice of the
+// block shares (a block stepped in slices on several threads, such as an ensemble's members).
+template <class T>
+AdamStepScalars begin_adam_step(AdamState<T>& state, const AdamConfig& config) {
+  ++state.step;
+  return adam_step_scalars(config, state.step);
+}
+
+// One whole-block step: the counter, then all n parameters (the idiom of every learner's
+// actor and temperature).
+template <class T>
+void adam_step(AdamState<T>& state, double learning_rate, std::size_t n, T* params, const T* grads) {
+  const AdamConfig config{learning_rate};
+  adam_update(config, begin_adam_step(state, config), n, params, grads, state.m.data(), state.v.data());
+}
+
 // Whether all n values are finite.
 template <class T>
 bool all_finite(std::size_t n, const T* values);
