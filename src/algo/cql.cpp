@@ -1,6 +1,7 @@
 #include "algo/cql.h"
 
 #include "algo/batch_check.h"
+#include "algo/ensemble_stats.h"
 #include "algo/registry.h"
 
 #include <algorithm>
@@ -255,13 +256,7 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
                      actor_grads_.data());
 
   // Q statistics at the dataset actions.
-  double q_mean = 0, q_min = 0, q_std = 0;
-  for (int b = 0; b < B_; ++b) {
-    const double q1 = q_all_[b], q2 = q_all_[static_cast<std::size_t>(rows_) + b];
-    q_mean += 0.5 * (q1 + q2);
-    q_min += std::min(q1, q2);
-    q_std += 0.5 * std::abs(q1 - q2);
-  }
+  const EnsembleQStats q = ensemble_q_stats(q_all_.data(), 2, static_cast<std::size_t>(rows_), B_);
   const double td_loss = member_td_[0] + member_td_[1], cql_loss = member_cql_[0] + member_cql_[1];
   const long long step = step_ + 1;
   if (!std::isfinite(td_loss) || !std::isfinite(cql_loss)) throw NonFiniteError(step, "cql critic loss");
@@ -294,9 +289,9 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
           {"alpha_loss", config_.automatic_entropy_tuning ? log_alpha_before * alpha_grad : 0.0},
           {"alpha", alpha},
           {"entropy", entropy * inv_B},
-          {"q_mean", q_mean * inv_B},
-          {"q_std", q_std * inv_B},
-          {"q_min", q_min * inv_B},
+          {"q_mean", q.mean},
+          {"q_std", q.std},
+          {"q_min", q.min},
           {"target_mean", target_sum * inv_B}};
 }
 

@@ -1,6 +1,7 @@
 #include "algo/sac_n.h"
 
 #include "algo/batch_check.h"
+#include "algo/ensemble_stats.h"
 
 #include <algorithm>
 #include <cmath>
@@ -279,7 +280,7 @@ void SacN<T>::compute_targets(const Batch<T>& batch, T alpha, UpdateStats& stats
 // L_TD = Σ_i mean_b (Q_i − y)²; its seed per member and row is ∂L_TD/∂Q_ib = 2 (Q_ib − y_b) / B.
 template <class T>
 void SacN<T>::compute_td_seeds(UpdateStats& stats) {
-  double loss = 0, q_mean = 0, q_std = 0, q_min = 0;
+  double loss = 0;
   const T scale = T(2) / T(B_);
   for (int i = 0; i < N_; ++i) {
     double member_loss = 0;
@@ -291,27 +292,11 @@ void SacN<T>::compute_td_seeds(UpdateStats& stats) {
     }
     loss += member_loss / B_;
   }
-  for (int b = 0; b < B_; ++b) {
-    double mean = 0, lowest = q_data_[b];
-    for (int i = 0; i < N_; ++i) {
-      const double q = q_data_[static_cast<std::size_t>(i) * B_ + b];
-      mean += q;
-      lowest = std::min(lowest, q);
-    }
-    mean /= N_;
-    double ss = 0;
-    for (int i = 0; i < N_; ++i) {
-      const double d = q_data_[static_cast<std::size_t>(i) * B_ + b] - mean;
-      ss += d * d;
-    }
-    q_mean += mean;
-    q_std += N_ > 1 ? std::sqrt(ss / (N_ - 1)) : 0.0;
-    q_min += lowest;
-  }
   stats.critic_loss = loss;
-  stats.q_mean = q_mean / B_;
-  stats.q_std = q_std / B_;
-  stats.q_min = q_min / B_;
+  const EnsembleQStats q = ensemble_q_stats(q_data_.data(), N_, static_cast<std::size_t>(B_), B_);
+  stats.q_mean = q.mean;
+  stats.q_std = q.std;
+  stats.q_min = q.min;
 }
 
 // L_π = mean_b [ α log π(ã_b|s_b) − red_j Q_j(s_b, ã_b) ]; keeps ∂red/∂Q_ib per member and row.

@@ -87,7 +87,8 @@ struct UpdateStats {
   double alpha_loss = 0;      // 0 when the temperature is fixed
   double alpha = 0;           // α used by this update's losses
   double entropy = 0;         // −mean log π(ã|s)
-  double q_mean = 0, q_std = 0, q_min = 0;  // across the ensemble at dataset (s, a), batch-averaged
+  double q_mean = 0, q_std = 0, q_min = 0;  // across the ensemble at dataset (s, a), batch-averaged;
+                                            // q_std the sample std (algo/ensemble_stats.h)
   double target_mean = 0;     // mean y
 };
 
