@@ -85,6 +85,14 @@ Cql::Cql(const CqlConfig& config, ThreadPool& pool)
     policy_delta_.emplace_back(critics_.shape, B_);
   }
   member_td_.assign(2, 0);
+  const std::size_t terms = 3 * static_cast<std::size_t>(n_) + 1;  // the logsumexp's terms, at most
+  for (int k = 0; k < 2; ++k) {
+    lse_terms_[k].assign(terms, 0.0);
+    lse_weights_[k].assign(terms, 0.0);
+  }
+  policy_seed_.assign(2 * static_cast<std::size_t>(B_), 0.0f);
+  d_action_.assign(BA, 0.0f);
+  d_log_prob_.assign(B_, 0.0f);
   member_cql_.assign(2, 0);
   member_ood_.assign(2, 0);
   actor_grads_.assign(actor_.params.size(), 0);
@@ -141,7 +149,8 @@ void Cql::critic_member(int k, int) {
   const double log_uniform_density = A_ * std::log(0.5);
   // Without importance sampling the logsumexp also includes Q_k(s, a) itself (CORL).
   const int count = 3 * n_ + (config_.cql_importance_sample ? 0 : 1);
-  std::vector<double> c(count), weight(count);
+  std::vector<double>& c = lse_terms_[k];
+  std::vector<double>& weight = lse_weights_[k];
   double td = 0, cql = 0, ood_sum = 0;
   for (int b = 0; b < B_; ++b) {
     // TD: ∂/∂Q of mean_b (Q − y)² is 2(Q − y)/B.
@@ -192,9 +201,9 @@ void Cql::critic_member(int k, int) {
                            static_cast<const float*>(seed), grads);
 
   // The actor loss's ∂(−w_kb Q_k(s_b, ã_b)/B)/∂ã_b through this critic.
-  std::vector<float> policy_seed(B_);
+  float* policy_seed = policy_seed_.data() + static_cast<std::size_t>(k) * B_;
   for (int b = 0; b < B_; ++b) policy_seed[b] = -policy_weight_[static_cast<std::size_t>(k) * B_ + b] * static_cast<float>(inv_B);
-  nn::mlp_backward_deltas(shape, params, B_, policy_hidden_[k].layers(), policy_seed.data(), policy_delta_[k].layers());
+  nn::mlp_backward_deltas(shape, params, B_, policy_hidden_[k].layers(), policy_seed, policy_delta_[k].layers());
   nn::mlp_input_gradient(shape, params, B_, policy_delta_[k].layer(0), config_.obs_dim, A_,
                          policy_action_grad_.data() + static_cast<std::size_t>(k) * B_ * A_, A_);
 }
@@ -248,11 +257,12 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
 
   pool_.run(2, [&](std::size_t task, int thread) { critic_member(static_cast<int>(task), thread); });
 
-  std::vector<float> d_action(static_cast<std::size_t>(B_) * A_), d_log_prob(B_, static_cast<float>(alpha * inv_B));
+  std::vector<float>& d_action = d_action_;
   for (std::size_t i = 0; i < d_action.size(); ++i)
     d_action[i] = policy_action_grad_[i] + policy_action_grad_[static_cast<std::size_t>(B_) * A_ + i];
+  std::fill(d_log_prob_.begin(), d_log_prob_.end(), static_cast<float>(alpha * inv_B));
   std::fill(actor_grads_.begin(), actor_grads_.end(), 0.0f);
-  nn::actor_backward(actor_, B_, batch.observations.data(), ws_policy_, d_action.data(), A_, d_log_prob.data(),
+  nn::actor_backward(actor_, B_, batch.observations.data(), ws_policy_, d_action.data(), A_, d_log_prob_.data(),
                      actor_grads_.data());
 
   // Q statistics at the dataset actions.

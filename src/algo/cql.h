@@ -101,6 +101,10 @@ class Cql final : public Learner {
   AlignedVector<float> policy_weight_, policy_action_grad_;  // 2 × B, 2 × B × A
   std::vector<nn::LayerBuffers<float>> all_hidden_, all_delta_, policy_hidden_, policy_delta_;
   std::vector<double> member_td_, member_cql_, member_ood_;
+  // Scratch of one update, sized once: each critic's logsumexp terms and weights (the two
+  // critics run on separate threads), their actor-loss seeds, the actor's backward seeds.
+  std::vector<double> lse_terms_[2], lse_weights_[2];
+  std::vector<float> policy_seed_, d_action_, d_log_prob_;
   std::vector<float> actor_grads_, critic_grads_;
 };
 

@@ -114,8 +114,17 @@ SacN<T>::SacN(const SacNConfig& config, ThreadPool& pool)
     s.seed.assign(B_, T(0));
     s.grad.assign(static_cast<std::size_t>(B_) * A_, T(0));
     s.q.assign(B_, T(0));
+    s.rows.reserve(B_);
     scratch_.push_back(std::move(s));
   }
+  reduce_order_.assign(N_, 0);
+  reduce_weights_.assign(N_, T(0));
+  for (int i = 0; i < N_; ++i) {
+    diversity_in_.push_back(action_grad_.data() + static_cast<std::size_t>(i) * B_ * A_);
+    diversity_out_.push_back(diversity_grad_.data() + static_cast<std::size_t>(i) * B_ * A_);
+  }
+  d_action_.assign(static_cast<std::size_t>(B_) * A_, T(0));
+  d_log_prob_.assign(B_, T(0));
   member_finite_.assign(N_, 1);
   actor_grads_.assign(actor_.params.size(), T(0));
   critic_grads_.assign(critics_.params.size(), T(0));
@@ -139,16 +148,21 @@ void SacN<T>::check_noise(const UpdateNoise<T>& noise, UpdateOrder order) const 
 }
 
 template <class T>
-UpdateNoise<T> SacN<T>::draw_noise() {
+void SacN<T>::draw_noise(UpdateNoise<T>& noise) {
   const std::size_t n = static_cast<std::size_t>(B_) * A_;
-  UpdateNoise<T> noise;
   auto fill = [&](std::vector<T>& v) {
-    v.resize(n);
+    v.resize(n);  // allocates only the first time
     for (auto& x : v) x = T(noise_rng_.normal());
   };
   fill(noise.policy);
   fill(noise.next);
   if (config_.order == UpdateOrder::corl) fill(noise.alpha);
+}
+
+template <class T>
+UpdateNoise<T> SacN<T>::draw_noise() {
+  UpdateNoise<T> noise;
+  draw_noise(noise);
   return noise;
 }
 
@@ -198,7 +212,8 @@ void SacN<T>::policy_action_gradient(int i, ThreadScratch& scratch) {
   const std::size_t off = static_cast<std::size_t>(i) * B_;
   T* out = policy_action_grad_.data() + off * A_;
   std::fill(out, out + static_cast<std::size_t>(B_) * A_, T(0));
-  std::vector<int> rows;
+  std::vector<int>& rows = scratch.rows;  // reserved for B rows
+  rows.clear();
   for (int b = 0; b < B_; ++b)
     if (actor_weight_[off + b] != T(0)) rows.push_back(b);
   if (rows.empty()) return;
@@ -266,11 +281,10 @@ void SacN<T>::step_critic(int i, const nn::AdamStepScalars& scalars, const T* gr
 // y_b = r_b + γ (1 − d_b) [ red_j Q'_j(s'_b, a'_b) − α log π(a'_b | s'_b) ]
 template <class T>
 void SacN<T>::compute_targets(const Batch<T>& batch, T alpha, UpdateStats& stats) {
-  std::vector<int> scratch(N_);
   const T gamma = T(config_.gamma);
   double sum = 0;
   for (int b = 0; b < B_; ++b) {
-    const T q_next = reduce_ensemble(reduction_, N_, q_next_.data() + b, B_, static_cast<T*>(nullptr), scratch.data());
+    const T q_next = reduce_ensemble(reduction_, N_, q_next_.data() + b, B_, static_cast<T*>(nullptr), reduce_order_.data());
     y_[b] = batch.rewards[b] + gamma * (T(1) - batch.terminals[b]) * (q_next - alpha * log_prob_next_[b]);
     sum += y_[b];
   }
@@ -302,12 +316,10 @@ void SacN<T>::compute_td_seeds(UpdateStats& stats) {
 // L_π = mean_b [ α log π(ã_b|s_b) − red_j Q_j(s_b, ã_b) ]; keeps ∂red/∂Q_ib per member and row.
 template <class T>
 void SacN<T>::compute_actor_seeds(T alpha, UpdateStats& stats) {
-  std::vector<int> scratch(N_);
-  std::vector<T> weights(N_);
   double loss = 0, log_prob_sum = 0;
   for (int b = 0; b < B_; ++b) {
-    const T q = reduce_ensemble(reduction_, N_, q_policy_.data() + b, B_, weights.data(), scratch.data());
-    for (int i = 0; i < N_; ++i) actor_weight_[static_cast<std::size_t>(i) * B_ + b] = weights[i];
+    const T q = reduce_ensemble(reduction_, N_, q_policy_.data() + b, B_, reduce_weights_.data(), reduce_order_.data());
+    for (int i = 0; i < N_; ++i) actor_weight_[static_cast<std::size_t>(i) * B_ + b] = reduce_weights_[i];
     loss += alpha * log_prob_policy_[b] - q;
     log_prob_sum += log_prob_policy_[b];
   }
@@ -338,15 +350,9 @@ void SacN<T>::compute_diversity(UpdateStats& stats) {
     stats.mean_cosine = 0;
     return;
   }
-  std::vector<const T*> g(N_);
-  std::vector<T*> r(N_);
-  for (int i = 0; i < N_; ++i) {
-    g[i] = action_grad_.data() + static_cast<std::size_t>(i) * B_ * A_;
-    r[i] = diversity_grad_.data() + static_cast<std::size_t>(i) * B_ * A_;
-  }
   T cosine = 0;
-  const T loss = nn::gradient_diversity_loss(N_, B_, A_, g.data(), T(config_.diversity_eps),
-                                             config_.eta != 0 ? r.data() : nullptr, &cosine);
+  const T loss = nn::gradient_diversity_loss(N_, B_, A_, diversity_in_.data(), T(config_.diversity_eps),
+                                             config_.eta != 0 ? diversity_out_.data() : nullptr, &cosine);
   stats.diversity_loss = loss;
   stats.mean_cosine = cosine;
 }
@@ -356,14 +362,14 @@ void SacN<T>::compute_diversity(UpdateStats& stats) {
 template <class T>
 void SacN<T>::actor_gradients(const T* obs, T alpha, T* grads) {
   const std::size_t n = static_cast<std::size_t>(B_) * A_;
-  AlignedVector<T> d_action(n, T(0));
+  std::fill(d_action_.begin(), d_action_.end(), T(0));
   for (int i = 0; i < N_; ++i) {
     const T* gi = policy_action_grad_.data() + static_cast<std::size_t>(i) * n;
-    for (std::size_t k = 0; k < n; ++k) d_action[k] += gi[k];
+    for (std::size_t k = 0; k < n; ++k) d_action_[k] += gi[k];
   }
-  AlignedVector<T> d_log_prob(B_, alpha / T(B_));
+  std::fill(d_log_prob_.begin(), d_log_prob_.end(), alpha / T(B_));
   std::fill(grads, grads + actor_.params.size(), T(0));
-  nn::actor_backward(actor_, B_, obs, actor_ws_policy_, d_action.data(), A_, d_log_prob.data(), grads);
+  nn::actor_backward(actor_, B_, obs, actor_ws_policy_, d_action_.data(), A_, d_log_prob_.data(), grads);
 }
 
 template <class T>
@@ -405,8 +411,8 @@ void SacN<T>::check_finite(const UpdateStats& stats, bool critic_side, bool acto
 
 template <class T>
 UpdateStats SacN<T>::update(const Batch<T>& batch) {
-  const UpdateNoise<T> noise = draw_noise();
-  return update(batch, noise);
+  draw_noise(noise_);
+  return update(batch, noise_);
 }
 
 template <class T>

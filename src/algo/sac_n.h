@@ -116,6 +116,7 @@ class SacN {
   // Losses and gradients at the current parameters, official order, nothing stepped.
   Gradients<T> compute_gradients(const Batch<T>& batch, const UpdateNoise<T>& noise);
   UpdateNoise<T> draw_noise();
+  void draw_noise(UpdateNoise<T>& into);  // into reused buffers
 
   const SacNConfig& config() const { return config_; }
   nn::TanhGaussianActor<T>& actor() { return actor_; }
@@ -139,6 +140,7 @@ class SacN {
   struct ThreadScratch {
     nn::LayerBuffers<T> hidden, delta;   // target forward; gathered rows of the policy path
     AlignedVector<T> left, seed, grad, q;
+    std::vector<int> rows;  // rows a member's actor-loss weight touches
   };
 
   // The corl order needs the third (α) noise set too.
@@ -184,7 +186,7 @@ class SacN {
   long long step_ = 0;
   Rng noise_rng_;
 
-  // Workspace, sized once for batch_size rows.
+  // Workspace, sized once for batch_size rows: no update allocates an array.
   nn::ActorWorkspace<T> actor_ws_policy_, actor_ws_next_;
   AlignedVector<T> x_data_, x_policy_, x_next_;  // B × (obs + act): [s, a], [s, ã], [s', a']
   AlignedVector<T> log_prob_policy_, log_prob_next_, y_;
@@ -196,6 +198,12 @@ class SacN {
   std::vector<ThreadScratch> scratch_;
   std::vector<unsigned char> member_finite_;
   std::vector<T> actor_grads_, critic_grads_;
+  UpdateNoise<T> noise_;                 // this update's noise (update(batch))
+  std::vector<int> reduce_order_;        // N: the reduction's sort scratch
+  std::vector<T> reduce_weights_;        // N: ∂red/∂Q_i of one row
+  std::vector<const T*> diversity_in_;   // N: members' action gradients
+  std::vector<T*> diversity_out_;        // N: their diversity gradients
+  AlignedVector<T> d_action_, d_log_prob_;  // B × A, B: the actor loss's seeds
 };
 
 extern template class SacN<float>;
