@@ -130,6 +130,9 @@ add_library(edac_engine STATIC
   src/io/run_lock.cpp
   src/io/state_file.cpp
   src/train/config.cpp
+  src/train/corl_keys.cpp
+  src/train/value_parse.cpp
+  src/train/presets.cpp
   src/train/dataset.cpp
   src/train/checkpoint.cpp
   src/train/progress.cpp

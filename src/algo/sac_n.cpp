@@ -1,3 +1,6 @@
+// SAC-N and EDAC's update, one cohesive algorithm in one file (over ~500 lines on purpose): the
+// per-member passes, the couplings across members and both update orders share one workspace
+// and read best in the order of the equations in sac_n.h (docs/algorithms.md#sac-n-and-edac).
 #include "algo/sac_n.h"
 
 #include "algo/batch_check.h"
