@@ -22,7 +22,19 @@ import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EDAC = os.path.join(ROOT, "build", "edac")
-REF = {"halfcheetah": (-280.178953, 12135.0), "hopper": (-20.272305, 3234.3), "walker2d": (1.629008, 4592.3)}
+
+
+def reference_returns():
+    """D4RL's random and expert reference returns, from edac's env registry (one copy of them)."""
+    out = {}
+    for env in ("halfcheetah", "hopper", "walker2d"):
+        info = json.loads(subprocess.run([EDAC, "env", "info", env, "--json"], check=True, capture_output=True,
+                                         text=True).stdout)
+        out[env] = (info["ref_min_score"], info["ref_max_score"])
+    return out
+
+
+REF = reference_returns()
 # For context: BC's normalised scores on D4RL's medium-v2 datasets (EDAC paper Table 1, see
 # docs/algorithms.md#paper-table-1), a rough proxy of how good those datasets' behaviour policies were.
 BC_ON_D4RL_MEDIUM = {"halfcheetah": 43.2, "hopper": 54.1, "walker2d": 70.9}
