@@ -201,9 +201,13 @@ add_executable(edac_tests
   tests/test_policy_api.cpp
   tests/test_train.cpp
   tests/test_registry.cpp
+  tests/test_act_process.cpp
 )
 target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_tests PRIVATE edac_engine GTest::gtest)
+# tests/test_act_process.cpp runs the edac command itself.
+target_compile_definitions(edac_tests PRIVATE EDAC_BINARY="$<TARGET_FILE:edac>")
+add_dependencies(edac_tests edac)
 include(GoogleTest)
 gtest_discover_tests(edac_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 

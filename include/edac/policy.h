@@ -14,7 +14,8 @@
 // (OMP_NUM_THREADS, or what the application set with omp_set_num_threads). One observation is
 // a small product, fastest on one thread: an application that acts from several threads at
 // once, or wants no OpenMP worker threads, calls omp_set_num_threads(1) on those threads (or
-// runs with OMP_NUM_THREADS=1).
+// runs with OMP_NUM_THREADS=1). With one thread the actions equal edac's own evaluation (and
+// `edac act`) bit for bit; with more, oneDNN may sum in another order and the last bits differ.
 //
 // Building against it: find_package(edac) and link edac::policy (docs/install.md); inside the
 // edac build tree, the target edac_policy.

@@ -16,6 +16,7 @@
 #include "core/thread_pool.h"
 #include "env/environment.h"
 #include "eval/actor_policy.h"
+#include "nn/gemm.h"
 #include "policy/actor_file.h"
 
 namespace edac::cli {
@@ -29,6 +30,9 @@ struct ActArgs {
 // One JSON array of observation_dim numbers (or {"observation": [...]}) per line in; one
 // action array per line out, flushed, or {"error": "line N: ..."} for a bad line.
 int run_act(const ActArgs& a) {
+  // One OpenMP thread, as evaluation runs the actor: the product's summation order, and so the
+  // action's last bits, would otherwise depend on the machine's core count.
+  nn::init_kernel_thread();
   const Policy policy = Policy::load(resolve_policy_file(a.policy, a.best));
   const int obs_dim = policy.observation_dim();
   std::vector<float> obs(obs_dim), action(policy.action_dim());
