@@ -1,6 +1,7 @@
 #include "algo/bc.h"
 
 #include "algo/batch_check.h"
+#include "algo/learner_settings.h"
 #include "algo/registry.h"
 
 #include <algorithm>
@@ -13,9 +14,11 @@ namespace edac::algo {
 void BcConfig::validate() const {
   require(obs_dim >= 1 && act_dim >= 1, "bc: observation and action dimensions must be at least 1");
   require(!actor_hidden.empty(), "bc: the actor needs at least one hidden layer");
-  require(batch_size >= 1, "bc: batch_size must be at least 1");
-  require(actor_learning_rate > 0, "bc: actor_learning_rate must be positive");
-  require(max_action > 0, "bc: max_action must be positive");
+  LearnerSettings s;  // the keys' own checks, as `edac train` runs them
+  s.batch_size = batch_size;
+  s.actor_learning_rate = actor_learning_rate;
+  s.max_action = max_action;
+  check_learner_settings(s, "bc: ");
 }
 
 BehaviourCloning::BehaviourCloning(const BcConfig& config)

@@ -2,6 +2,7 @@
 
 #include "algo/batch_check.h"
 #include "algo/ensemble_stats.h"
+#include "algo/learner_settings.h"
 #include "algo/registry.h"
 
 #include <algorithm>
@@ -13,21 +14,24 @@
 namespace edac::algo {
 
 void CqlConfig::validate() const {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   require(obs_dim >= 1 && act_dim >= 1, "cql: observation and action dimensions must be at least 1");
   require(!actor_hidden.empty() && !critic_hidden.empty(), "cql: hidden layer lists must not be empty");
-  require(batch_size >= 1, "cql: batch_size must be at least 1");
-  require(std::isfinite(gamma) && gamma >= 0 && gamma <= 1, "cql: gamma must be in [0, 1]");
-  require(std::isfinite(tau) && tau >= 0 && tau <= 1, "cql: tau must be in [0, 1]");
-  require(positive(actor_learning_rate) && positive(critic_learning_rate) && positive(alpha_learning_rate),
-          "cql: learning rates must be > 0");
-  require(positive(max_action), "cql: max_action must be > 0");
-  require(positive(alpha), "cql: alpha must be > 0");
-  require(cql_n_actions >= 1, "cql: cql_n_actions must be at least 1");
-  require(positive(cql_temp), "cql: cql_temp must be > 0");
-  require(std::isfinite(cql_alpha) && cql_alpha >= 0, "cql: cql_alpha must be finite and ≥ 0");
-  require(cql_clip_diff_min < cql_clip_diff_max, "cql: cql_clip_diff_min must be below cql_clip_diff_max");
-  require(!target_entropy || std::isfinite(*target_entropy), "cql: target_entropy must be finite");
+  LearnerSettings s;  // the keys' own checks, as `edac train` runs them
+  s.batch_size = batch_size;
+  s.gamma = gamma;
+  s.tau = tau;
+  s.actor_learning_rate = actor_learning_rate;
+  s.critic_learning_rate = critic_learning_rate;
+  s.alpha_learning_rate = alpha_learning_rate;
+  s.max_action = max_action;
+  s.alpha = alpha;
+  s.target_entropy = target_entropy;
+  s.cql_n_actions = cql_n_actions;
+  s.cql_temp = cql_temp;
+  s.cql_alpha = cql_alpha;
+  s.cql_clip_diff_min = cql_clip_diff_min;
+  s.cql_clip_diff_max = cql_clip_diff_max;
+  check_learner_settings(s, "cql: ");
 }
 
 Cql::Cql(const CqlConfig& config, ThreadPool& pool)

@@ -97,4 +97,11 @@ const std::vector<SettingKey>& learner_keys() {
   return table;
 }
 
+void check_learner_settings(const LearnerSettings& settings, const std::string& prefix) {
+  for (const auto& key : learner_keys()) {
+    const std::optional<SettingProblem> problem = key.check(settings);
+    if (problem) throw Error(prefix + (problem->shows_value ? problem->key + " " + problem->what : problem->what));
+  }
+}
+
 }  // namespace edac::algo

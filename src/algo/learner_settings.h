@@ -66,4 +66,9 @@ struct SettingKey {
 // Every learner key, in the order `edac train --help` and config.yaml list them.
 const std::vector<SettingKey>& learner_keys();
 
+// Every key's check, for a learner built directly from its config struct (the library API):
+// throws edac::Error "<prefix><key> <what is wrong>" for the first bad key. `edac train` runs the
+// same checks itself, naming the file, line and flag that set the value.
+void check_learner_settings(const LearnerSettings& settings, const std::string& prefix = "");
+
 }  // namespace edac::algo

@@ -5,6 +5,7 @@
 
 #include "algo/batch_check.h"
 #include "algo/ensemble_stats.h"
+#include "algo/learner_settings.h"
 
 #include <algorithm>
 #include <cmath>
@@ -38,29 +39,31 @@ std::string to_string(TemperatureMode mode) {
 std::string to_string(UpdateOrder order) { return order == UpdateOrder::official ? "official" : "corl"; }
 
 void SacNConfig::validate() const {
-  auto positive = [](double v) { return std::isfinite(v) && v > 0; };
   require(obs_dim >= 1, "obs_dim must be at least 1 (got " + std::to_string(obs_dim) + ")");
   require(act_dim >= 1, "act_dim must be at least 1 (got " + std::to_string(act_dim) + ")");
-  require(num_critics >= 1 && num_critics <= 10000,
-          "num_critics must be in [1, 10000] (got " + std::to_string(num_critics) + ")");
-  require(std::isfinite(eta) && eta >= 0, "eta must be finite and ≥ 0 (got " + std::to_string(eta) + ")");
-  require(eta == 0 || num_critics >= 2, "eta > 0 (EDAC) needs num_critics ≥ 2: the diversity term compares members");
-  require(batch_size >= 1, "batch_size must be at least 1 (got " + std::to_string(batch_size) + ")");
   require(!critic_hidden.empty() && !actor_hidden.empty(), "hidden layer lists must not be empty");
   for (int h : critic_hidden) require(h >= 1, "critic hidden sizes must be at least 1");
   for (int h : actor_hidden) require(h >= 1, "actor hidden sizes must be at least 1");
-  require(std::isfinite(gamma) && gamma >= 0 && gamma <= 1, "gamma must be in [0, 1] (got " + std::to_string(gamma) + ")");
-  require(std::isfinite(tau) && tau >= 0 && tau <= 1, "tau must be in [0, 1] (got " + std::to_string(tau) + ")");
-  require(positive(actor_learning_rate), "actor_learning_rate must be > 0");
-  require(positive(critic_learning_rate), "critic_learning_rate must be > 0");
-  require(positive(alpha_learning_rate), "alpha_learning_rate must be > 0");
-  require(positive(max_action), "max_action must be > 0");
-  require(positive(alpha), "alpha must be > 0 (got " + std::to_string(alpha) + ")");
-  require(temperature != TemperatureMode::learned_with_floor || positive(alpha_min),
-          "alpha_min must be > 0 with temperature learned-with-floor");
-  require(!target_entropy || std::isfinite(*target_entropy), "target_entropy must be finite");
-  require(positive(diversity_eps), "diversity_eps must be > 0");
-  parse_reduction(reduction);
+  require(std::isfinite(diversity_eps) && diversity_eps > 0, "diversity_eps must be > 0");
+  // The keys' own checks, the ones `edac train` runs (algo/learner_settings.cpp).
+  LearnerSettings s;
+  s.num_critics = num_critics;
+  s.eta = eta;
+  s.batch_size = batch_size;
+  s.actor_learning_rate = actor_learning_rate;
+  s.critic_learning_rate = critic_learning_rate;
+  s.alpha_learning_rate = alpha_learning_rate;
+  s.gamma = gamma;
+  s.tau = tau;
+  s.max_action = max_action;
+  s.reduction = reduction;
+  s.temperature = to_string(temperature);
+  s.alpha = alpha;
+  s.alpha_min = alpha_min;
+  s.target_entropy = target_entropy;
+  s.update_order = to_string(order);
+  check_learner_settings(s);
+  require(eta == 0 || num_critics >= 2, "eta > 0 (EDAC) needs num_critics ≥ 2: the diversity term compares members");
 }
 
 template <class T>
