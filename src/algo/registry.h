@@ -30,8 +30,10 @@ struct LearnerEntry {
   std::vector<std::string> keys;
   // Fills settings that default by learner (may be empty).
   std::function<void(LearnerSettings&)> resolve_defaults;
-  // Checks that only this learner makes (the key table checks each key's range).
+  // Checks that only this learner makes (the key table checks each key's range), on settings
+  // with resolve_defaults applied.
   std::function<std::optional<SettingProblem>(const LearnerSettings&)> validate;
+  // Builds the learner from settings with resolve_defaults applied.
   std::function<std::unique_ptr<Learner>(const LearnerSettings&, const LearnerContext&, ThreadPool&)> make;
   // Bytes the learner will hold, from measured factors (see each learner's estimate).
   std::function<double(const LearnerSettings&, const LearnerContext&)> estimated_bytes;

@@ -47,7 +47,7 @@ std::unique_ptr<Learner> make_sac_n(const LearnerSettings& c, const LearnerConte
   s.obs_dim = context.obs_dim;
   s.act_dim = context.act_dim;
   s.num_critics = c.num_critics;
-  s.eta = c.eta.value_or(0.0);  // resolve_defaults has filled it
+  s.eta = c.eta.value();  // make() gets settings after resolve_defaults
   s.critic_hidden = s.actor_hidden = std::vector<int>(c.num_hidden_layers, c.hidden_dim);
   s.batch_size = c.batch_size;
   s.gamma = c.gamma;
@@ -96,7 +96,7 @@ LearnerEntry edac_entry() {
   return sac_n_family_entry(
       "edac", "EDAC: N critics with a pessimistic reduction and the ensemble gradient-diversity term (eta)", 1.0,
       [](const LearnerSettings& s) -> std::optional<SettingProblem> {
-        if (s.num_critics < 2 && s.eta.value_or(1.0) != 0)
+        if (s.num_critics < 2 && *s.eta != 0)  // eta resolved: 1 unless set
           return SettingProblem{"num_critics",
                                 "must be at least 2 for EDAC with eta > 0 (the diversity term compares critics)"};
         return std::nullopt;

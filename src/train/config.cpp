@@ -377,7 +377,12 @@ void validate(const TrainConfig& c, const ConfigOrigins& origins) {
   };
   for (const auto& key : algo::learner_keys()) report(key.check(c));
   const algo::LearnerEntry& learner = algo::find_learner(c.algorithm);
-  if (learner.validate) report(learner.validate(c));
+  if (learner.validate) {
+    // The learner checks its settings as it will run them, with its defaults filled in.
+    algo::LearnerSettings resolved = c;
+    if (learner.resolve_defaults) learner.resolve_defaults(resolved);
+    report(learner.validate(resolved));
+  }
   check(std::isfinite(c.reward_scale), "reward_scale", "must be finite");
   check(std::isfinite(c.reward_bias), "reward_bias", "must be finite");
   check(c.buffer_size >= 0, "buffer_size", "must be ≥ 0");
