@@ -139,6 +139,7 @@ add_library(edac_engine STATIC
   src/train/progress.cpp
   src/train/train.cpp
   src/train/resolve.cpp
+  src/train/run_status.cpp
   src/io/tensorboard.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/generated/presets.cpp
   src/collect/rows.cpp
@@ -205,6 +206,7 @@ add_executable(edac_tests
   tests/test_collect.cpp
   tests/test_policy_api.cpp
   tests/test_train.cpp
+  tests/test_run_status.cpp
   tests/test_registry.cpp
   tests/test_act_process.cpp
   tests/test_act_hardening.cpp

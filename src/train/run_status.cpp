@@ -1,0 +1,175 @@
+#include "train/run_status.h"
+
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/error.h"
+
+namespace edac::train {
+namespace fs = std::filesystem;
+
+const char* run_state_name(RunState state) {
+  switch (state) {
+    case RunState::not_started: return "not started";
+    case RunState::running: return "running";
+    case RunState::finished: return "finished";
+    case RunState::interrupted: return "interrupted";
+    case RunState::failed: return "failed";
+    case RunState::unreadable: return "unreadable";
+  }
+  return "unreadable";
+}
+
+double RunStatus::eta_s() const {
+  if (state != RunState::running || !(updates_per_s > 0)) return NAN;
+  return static_cast<double>(updates_planned - updates_done) / updates_per_s;
+}
+
+int run_lock_holder(const std::string& dir) {
+  struct stat st {};
+  if (::stat((fs::path(dir) / ".lock").c_str(), &st) != 0) return 0;
+  std::ifstream locks("/proc/locks");
+  std::string line;
+  // "1: FLOCK  ADVISORY  WRITE 5873 fd:01:1234567 0 EOF"; waiters are "1: -> FLOCK ...".
+  while (std::getline(locks, line)) {
+    std::istringstream in(line);
+    std::string number, kind, mode, access, pid, id;
+    if (!(in >> number >> kind) || kind != "FLOCK") continue;
+    if (!(in >> mode >> access >> pid >> id)) continue;
+    unsigned major_no = 0, minor_no = 0;
+    unsigned long long inode = 0;
+    if (std::sscanf(id.c_str(), "%x:%x:%llu", &major_no, &minor_no, &inode) != 3) continue;
+    if (major_no == major(st.st_dev) && minor_no == minor(st.st_dev) && inode == st.st_ino) {
+      try {
+        return std::stoi(pid);
+      } catch (const std::exception&) {
+        return 0;
+      }
+    }
+  }
+  return 0;
+}
+
+namespace {
+
+// Each complete line of a JSONL file as an object; a last line without its newline (being
+// written now) is skipped, and so is a line that does not parse.
+std::vector<nlohmann::json> complete_rows(const fs::path& path) {
+  std::vector<nlohmann::json> rows;
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  std::size_t start = 0;
+  for (std::size_t end; (end = text.find('\n', start)) != std::string::npos; start = end + 1) {
+    nlohmann::json row = nlohmann::json::parse(text.begin() + static_cast<long>(start),
+                                               text.begin() + static_cast<long>(end), nullptr, false);
+    if (row.is_object()) rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+double number_at(const nlohmann::json& j, const char* key) {
+  const auto it = j.find(key);
+  return it != j.end() && it->is_number() ? it->get<double>() : NAN;
+}
+
+void read_config(const fs::path& dir, RunStatus& s) {
+  std::vector<std::string> notes;
+  apply_yaml_file(s.config, (dir / "config.yaml").string(), notes);
+  const YAML::Node root = YAML::LoadFile((dir / "config.yaml").string());
+  for (const auto& entry : root)
+    if (entry.second.IsScalar()) s.config_values[entry.first.as<std::string>()] = entry.second.Scalar();
+    else if (entry.second.IsNull()) s.config_values[entry.first.as<std::string>()] = "null";
+  s.updates_planned = static_cast<long long>(s.config.num_epochs) * s.config.num_updates_on_epoch;
+}
+
+void read_progress(const fs::path& dir, RunStatus& s) {
+  for (const nlohmann::json& row : complete_rows(dir / "metrics.jsonl")) {
+    s.epochs_done = static_cast<int>(number_at(row, "epoch"));
+    s.updates_done = static_cast<long long>(number_at(row, "updates"));
+    const double score = number_at(row, "normalized_score");
+    if (std::isfinite(score)) {
+      ++s.evaluations;
+      s.last_score = score;
+      if (!(score <= s.best_score)) {  // the first score, or a higher one
+        s.best_score = score;
+        s.best_epoch = s.epochs_done;
+      }
+    }
+  }
+  const auto timing = complete_rows(dir / "timing.jsonl");
+  if (!timing.empty()) {
+    s.updates_per_s = number_at(timing.back(), "updates_per_s");
+    s.wall_s = number_at(timing.back(), "wall_s");
+  }
+}
+
+// summary.json's status, which a run writes when it stops; a run killed (SIGKILL, a lost node)
+// wrote none, or left the one of an earlier stop.
+void read_summary(const fs::path& dir, RunStatus& s) {
+  const fs::path path = dir / "summary.json";
+  if (!fs::exists(path)) {
+    s.state = RunState::interrupted;
+    s.reason = "killed: no summary.json";
+    return;
+  }
+  std::ifstream in(path, std::ios::binary);
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  const auto status = j.is_object() ? j.find("status") : j.end();
+  if (status == j.end() || !status->is_string()) {
+    s.state = RunState::unreadable;
+    s.reason = path.string() + ": not a summary (no \"status\")";
+    return;
+  }
+  const std::string name = status->get<std::string>();
+  const long long updates = j.value("updates", -1LL);
+  if (updates > s.updates_done && (name == "interrupted" || name == "finished")) s.updates_done = updates;
+  if (name == "failed") {
+    s.state = RunState::failed;
+  } else if (name == "finished" && updates == s.updates_done) {
+    // A finished run extended later (--resume --num-epochs) and killed before its next summary
+    // is not finished: its metrics went past the summary.
+    s.state = s.updates_done >= s.updates_planned ? RunState::finished : RunState::interrupted;
+    if (s.state == RunState::interrupted) s.reason = "extended to " + std::to_string(s.config.num_epochs) + " epochs";
+  } else if (name == "interrupted" && updates == s.updates_done) {
+    s.state = RunState::interrupted;
+  } else if (name == "finished" || name == "interrupted") {
+    s.state = RunState::interrupted;
+    s.reason = "killed: metrics past summary.json";
+  } else {
+    s.state = RunState::unreadable;
+    s.reason = path.string() + ": unknown status '" + name + "'";
+  }
+}
+
+}  // namespace
+
+RunStatus read_run_status(const std::string& dir) {
+  RunStatus s;
+  s.dir = dir;
+  const fs::path d(dir);
+  std::error_code ec;
+  if (!fs::is_directory(d, ec) || !fs::exists(d / "config.yaml", ec)) return s;  // not started
+  try {
+    read_config(d, s);
+    read_progress(d, s);
+    s.pid = run_lock_holder(dir);
+    if (s.pid != 0)
+      s.state = RunState::running;
+    else
+      read_summary(d, s);
+  } catch (const std::exception& e) {
+    s.state = RunState::unreadable;
+    s.reason = e.what();
+  }
+  return s;
+}
+
+}  // namespace edac::train

@@ -1,0 +1,50 @@
+// What a run directory says about its run, read without writing anything into it: the one
+// reader behind `edac sweep status`, the dashboard's runs table and `edac report`, so that
+// "running", "finished" or "best score" means the same thing everywhere.
+#pragma once
+#include <cmath>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "train/config.h"
+
+namespace edac::train {
+
+enum class RunState {
+  not_started,  // no config.yaml yet (a sweep's run that was never started)
+  running,      // an edac process holds the run's lock now
+  finished,     // summary.json says finished
+  interrupted,  // stopped before its last epoch (SIGINT, SIGTERM, a time limit, or killed)
+  failed,       // summary.json says failed (a non-finite update)
+  unreadable,   // config.yaml or summary.json cannot be read; `reason` says why
+};
+const char* run_state_name(RunState state);
+
+struct RunStatus {
+  std::string dir;
+  RunState state = RunState::not_started;
+  std::string reason;  // why unreadable, or how it was interrupted ("killed: no summary.json")
+  int pid = 0;         // the lock holder while running
+  TrainConfig config;  // as config.yaml says (valid only once started)
+  std::map<std::string, std::string> config_values;  // every key of config.yaml, as its text
+  int epochs_done = 0;
+  long long updates_done = 0, updates_planned = 0;
+  int evaluations = 0;
+  double last_score = NAN, best_score = NAN;
+  int best_epoch = 0;
+  double updates_per_s = NAN;  // of the newest epoch
+  double wall_s = NAN;         // training time so far
+  // Seconds left at the newest epoch's rate, for a run still going; NAN otherwise.
+  double eta_s() const;
+};
+
+// Reads `dir` (never writes it, never takes its lock). A half-written last line of a JSONL file
+// (a run writing it now) is skipped. Never throws for a damaged run: it is `unreadable`.
+RunStatus read_run_status(const std::string& dir);
+
+// The pid holding `dir`'s run lock (io/run_lock.h), or 0: read from /proc/locks, so that asking
+// cannot collide with a run that is taking the lock at that moment.
+int run_lock_holder(const std::string& dir);
+
+}  // namespace edac::train
