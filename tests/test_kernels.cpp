@@ -105,8 +105,10 @@ TEST(Diversity, LossMatchesPairwiseCosineDefinition) {
     for (auto& v : gi) v = rng.uniform(-1, 1);
   std::vector<const double*> ptr;
   for (auto& gi : g) ptr.push_back(gi.data());
+  std::vector<double> scratch(nn::diversity_scratch_size(N, A));
   double cosine = 0;
-  const double loss = nn::gradient_diversity_loss(N, B, A, ptr.data(), 1e-10, static_cast<double* const*>(nullptr), &cosine);
+  const double loss = nn::gradient_diversity_loss(N, B, A, ptr.data(), 1e-10, static_cast<double* const*>(nullptr), &cosine,
+                                                  scratch.data());
   double expected = 0;
   for (int b = 0; b < B; ++b)
     for (int i = 0; i < N; ++i)
@@ -128,13 +130,14 @@ TEST(Diversity, LossMatchesPairwiseCosineDefinition) {
   for (auto& gi : g)
     for (int b = 0; b < B; ++b)
       for (int k = 0; k < A; ++k) gi[b * A + k] = (k + 1) * (b + 1.0);
-  EXPECT_NEAR(nn::gradient_diversity_loss(N, B, A, ptr.data(), 1e-10, static_cast<double* const*>(nullptr), &cosine),
+  EXPECT_NEAR(nn::gradient_diversity_loss(N, B, A, ptr.data(), 1e-10, static_cast<double* const*>(nullptr), &cosine,
+                                                  scratch.data()),
               double(N), 1e-9);
   std::fill(g[0].begin(), g[0].end(), 0.0);
   std::vector<std::vector<double>> r(N, std::vector<double>(B * A));
   std::vector<double*> rp;
   for (auto& ri : r) rp.push_back(ri.data());
-  const double l0 = nn::gradient_diversity_loss(N, B, A, ptr.data(), 1e-10, rp.data(), &cosine);
+  const double l0 = nn::gradient_diversity_loss(N, B, A, ptr.data(), 1e-10, rp.data(), &cosine, scratch.data());
   EXPECT_TRUE(std::isfinite(l0));
   for (auto& ri : r)
     for (double v : ri) EXPECT_TRUE(std::isfinite(v));

@@ -2,6 +2,7 @@
 // on a batch, the actor it trains, and a walk over its whole state (weights, optimiser
 // moments, counters, random streams) so a checkpoint can save and restore it exactly.
 #pragma once
+#include <array>
 #include <initializer_list>
 #include <span>
 #include <string>
@@ -24,7 +25,30 @@ struct Batch {
 };
 
 // Named scalar results of one update (losses, temperature, Q statistics), in a fixed order.
-using UpdateMetrics = std::vector<std::pair<std::string, double>>;
+// Names are string literals and the values sit in the object itself, so an update returns
+// them without allocating.
+class UpdateMetrics {
+ public:
+  using Item = std::pair<const char*, double>;
+  static constexpr std::size_t kCapacity = 32;
+  UpdateMetrics() = default;
+  UpdateMetrics(std::initializer_list<Item> items) {
+    for (const Item& item : items) push_back(item.first, item.second);
+  }
+  void push_back(const char* name, double value) {
+    require(size_ < kCapacity, "UpdateMetrics holds at most 32 metrics");
+    items_[size_++] = {name, value};
+  }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  const Item& operator[](std::size_t i) const { return items_[i]; }
+  const Item* begin() const { return items_.data(); }
+  const Item* end() const { return items_.data() + size_; }
+
+ private:
+  std::array<Item, kCapacity> items_{};
+  std::size_t size_ = 0;
+};
 
 // A learner's state is visited field by field (core/state_visitor.h) for its checkpoints.
 using edac::StateVisitor;

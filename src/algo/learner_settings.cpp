@@ -5,6 +5,7 @@
 #include "algo/reduction.h"
 #include "core/error.h"
 #include "core/number_text.h"
+#include "nn/gemm.h"
 
 namespace edac::algo {
 namespace {
@@ -72,6 +73,16 @@ const std::vector<SettingKey>& learner_keys() {
       {"update_order", &S::update_order, "SAC-N/EDAC update order: official (snu-mllab) or corl",
        [](const S& s) {
          return fail_if(s.update_order != "official" && s.update_order != "corl", "update_order", "must be official or corl");
+       }},
+      {"precision", &S::precision,
+       "GEMM inputs: fp32, or bf16 (rounded to bfloat16, fp32 accumulation, weights and Adam; docs/performance.md#bf16-training)",
+       [](const S& s) -> Problem {
+         try {
+           nn::parse_precision(s.precision);
+         } catch (const Error& e) {
+           return SettingProblem{"precision", std::string("precision: ") + e.what(), false};
+         }
+         return std::nullopt;
        }},
       {"cql_n_actions", &S::cql_n_actions, "CQL: sampled actions per group in the penalty",
        [](const S& s) { return fail_if(s.cql_n_actions < 1 || s.cql_n_actions > 1000, "cql_n_actions", "must be in [1, 1000]"); }},

@@ -30,6 +30,7 @@ struct LearnerSettings {
   double alpha_min = 0.0;               // floor for learned-with-floor
   std::optional<double> target_entropy;  // default −|A|
   std::string update_order = "official";  // official, corl
+  std::string precision = "fp32";         // GEMM inputs: fp32 or bf16 (nn/gemm.h)
 
   // CQL (CORL's names and MuJoCo defaults).
   int cql_n_actions = 10;

@@ -123,6 +123,7 @@ SacN<T>::SacN(const SacNConfig& config, ThreadPool& pool)
     s.rows.reserve(B_);
     scratch_.push_back(std::move(s));
   }
+  diversity_scratch_.assign(nn::diversity_scratch_size(N_, A_), T(0));
   reduce_order_.assign(N_, 0);
   reduce_weights_.assign(N_, T(0));
   for (int i = 0; i < N_; ++i) {
@@ -358,7 +359,8 @@ void SacN<T>::compute_diversity(UpdateStats& stats) {
   }
   T cosine = 0;
   const T loss = nn::gradient_diversity_loss(N_, B_, A_, diversity_in_.data(), T(config_.diversity_eps),
-                                             config_.eta != 0 ? diversity_out_.data() : nullptr, &cosine);
+                                             config_.eta != 0 ? diversity_out_.data() : nullptr, &cosine,
+                                             diversity_scratch_.data());
   stats.diversity_loss = loss;
   stats.mean_cosine = cosine;
 }
@@ -425,6 +427,7 @@ template <class T>
 UpdateStats SacN<T>::update(const Batch<T>& batch, const UpdateNoise<T>& noise) {
   check_batch(batch, B_, obs_dim_, A_);
   check_noise(noise, config_.order);
+  const nn::PrecisionScope scope(config_.precision);
   UpdateStats stats = config_.order == UpdateOrder::official ? update_official(batch, noise) : update_corl(batch, noise);
   stats.step = ++step_;
   return stats;
@@ -438,7 +441,7 @@ void SacN<T>::gradients_official(const Batch<T>& batch, const UpdateNoise<T>& no
   load_inputs(batch);
 
   // 1. Policy samples: ã ~ π(·|s) (reparameterised) and a' ~ π(·|s').
-  pool_.run(2, [&](std::size_t task, int) {
+  run(2, [&](std::size_t task, int) {
     if (task == 0)
       sample_policy(batch.observations.data(), noise.policy, actor_ws_policy_, x_policy_.data(), log_prob_policy_.data());
     else
@@ -446,7 +449,7 @@ void SacN<T>::gradients_official(const Batch<T>& batch, const UpdateNoise<T>& no
   });
 
   // 2. Every member: Q_i(s, ã), Q'_i(s', a'), Q_i(s, a).
-  pool_.run(N_, [&](std::size_t i, int t) {
+  run(N_, [&](std::size_t i, int t) {
     forward_policy_path(static_cast<int>(i));
     forward_data_path(static_cast<int>(i), scratch_[t]);
   });
@@ -458,7 +461,7 @@ void SacN<T>::gradients_official(const Batch<T>& batch, const UpdateNoise<T>& no
   compute_alpha_loss(log_prob_policy_.data(), stats, alpha_grad);
 
   // 4. Every member: the actor loss's action gradient, the seed-1 deltas and ∂Q_i/∂a.
-  pool_.run(N_, [&](std::size_t i, int t) {
+  run(N_, [&](std::size_t i, int t) {
     policy_action_gradient(static_cast<int>(i), scratch_[t]);
     td_deltas(static_cast<int>(i));
   });
@@ -467,7 +470,7 @@ void SacN<T>::gradients_official(const Batch<T>& batch, const UpdateNoise<T>& no
   compute_diversity(stats);
 
   // 6. Gradients: the actor (task 0, the longest, starts first) and every critic member.
-  pool_.run(N_ + 1, [&](std::size_t task, int t) {
+  run(N_ + 1, [&](std::size_t task, int t) {
     if (task == 0)
       actor_gradients(batch.observations.data(), alpha, actor_grads_.data());
     else
@@ -479,6 +482,7 @@ template <class T>
 Gradients<T> SacN<T>::compute_gradients(const Batch<T>& batch, const UpdateNoise<T>& noise) {
   check_batch(batch, B_, obs_dim_, A_);
   check_noise(noise, UpdateOrder::official);  // the gradients are the official order's
+  const nn::PrecisionScope scope(config_.precision);
   Gradients<T> out;
   gradients_official(batch, noise, alpha(), out.losses, &out.log_alpha);
   out.actor.assign(actor_grads_.begin(), actor_grads_.end());
@@ -498,7 +502,7 @@ UpdateStats SacN<T>::update_official(const Batch<T>& batch, const UpdateNoise<T>
   step_alpha(alpha_grad);
   const nn::AdamStepScalars critic_scalars =
       nn::begin_adam_step(critic_adam_, nn::AdamConfig{config_.critic_learning_rate});
-  pool_.run(N_ + 1, [&](std::size_t task, int) {
+  run(N_ + 1, [&](std::size_t task, int) {
     if (task == 0)
       step_actor(actor_grads_.data());
     else
@@ -522,25 +526,25 @@ UpdateStats SacN<T>::update_corl(const Batch<T>& batch, const UpdateNoise<T>& no
 
   // Actor step, with the refreshed α.
   sample_policy(batch.observations.data(), noise.policy, actor_ws_policy_, x_policy_.data(), log_prob_policy_.data());
-  pool_.run(N_, [&](std::size_t i, int) { forward_policy_path(static_cast<int>(i)); });
+  run(N_, [&](std::size_t i, int) { forward_policy_path(static_cast<int>(i)); });
   compute_actor_seeds(alpha, stats);
-  pool_.run(N_, [&](std::size_t i, int t) { policy_action_gradient(static_cast<int>(i), scratch_[t]); });
+  run(N_, [&](std::size_t i, int t) { policy_action_gradient(static_cast<int>(i), scratch_[t]); });
   actor_gradients(batch.observations.data(), alpha, actor_grads_.data());
   check_finite(stats, false, true);
   step_actor(actor_grads_.data());
 
   // Critic step, with the updated actor and α.
   sample_policy(batch.next_observations.data(), noise.next, actor_ws_next_, x_next_.data(), log_prob_next_.data());
-  pool_.run(N_, [&](std::size_t i, int t) { forward_data_path(static_cast<int>(i), scratch_[t]); });
+  run(N_, [&](std::size_t i, int t) { forward_data_path(static_cast<int>(i), scratch_[t]); });
   compute_targets(batch, alpha, stats);
   compute_td_seeds(stats);
-  pool_.run(N_, [&](std::size_t i, int) { td_deltas(static_cast<int>(i)); });
+  run(N_, [&](std::size_t i, int) { td_deltas(static_cast<int>(i)); });
   compute_diversity(stats);
-  pool_.run(N_, [&](std::size_t i, int t) { critic_gradients(static_cast<int>(i), scratch_[t], critic_grads_.data()); });
+  run(N_, [&](std::size_t i, int t) { critic_gradients(static_cast<int>(i), scratch_[t], critic_grads_.data()); });
   check_finite(stats, true, false);
   const nn::AdamStepScalars critic_scalars =
       nn::begin_adam_step(critic_adam_, nn::AdamConfig{config_.critic_learning_rate});
-  pool_.run(N_, [&](std::size_t i, int) { step_critic(static_cast<int>(i), critic_scalars, critic_grads_.data()); });
+  run(N_, [&](std::size_t i, int) { step_critic(static_cast<int>(i), critic_scalars, critic_grads_.data()); });
   return stats;
 }
 

@@ -28,6 +28,7 @@
 #include "nn/actor.h"
 #include "nn/adam.h"
 #include "nn/critic_ensemble.h"
+#include "nn/gemm.h"
 
 namespace edac::algo {
 
@@ -64,6 +65,7 @@ struct SacNConfig {
   std::optional<double> target_entropy;  // default −act_dim
   UpdateOrder order = UpdateOrder::official;
   double diversity_eps = 1e-10;  // ĝ = g / (‖g‖ + eps), as the official code
+  nn::Precision precision = nn::Precision::fp32;  // of the float GEMMs' inputs (nn/gemm.h)
   std::uint64_t seed = 0;
 
   // Throws edac::Error naming the first invalid field.
@@ -143,6 +145,15 @@ class SacN {
     std::vector<int> rows;  // rows a member's actor-loss weight touches
   };
 
+  // pool_.run with this learner's GEMM precision on every thread that runs a task.
+  template <class F>
+  void run(std::size_t count, F&& task) {
+    const nn::Precision precision = config_.precision;
+    pool_.run(count, [&](std::size_t i, int t) {
+      const nn::PrecisionScope scope(precision);
+      task(i, t);
+    });
+  }
   // The corl order needs the third (α) noise set too.
   void check_noise(const UpdateNoise<T>& noise, UpdateOrder order) const;
   void load_inputs(const Batch<T>& batch);
@@ -203,6 +214,7 @@ class SacN {
   std::vector<T> reduce_weights_;        // N: ∂red/∂Q_i of one row
   std::vector<const T*> diversity_in_;   // N: members' action gradients
   std::vector<T*> diversity_out_;        // N: their diversity gradients
+  AlignedVector<T> diversity_scratch_;   // nn::gradient_diversity_loss's workspace
   AlignedVector<T> d_action_, d_log_prob_;  // B × A, B: the actor loss's seeds
 };
 

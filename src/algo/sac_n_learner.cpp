@@ -43,7 +43,7 @@ namespace {
 const std::vector<std::string> kSacNKeys = {
     "num_critics", "eta", "batch_size", "actor_learning_rate", "critic_learning_rate", "alpha_learning_rate",
     "gamma",       "tau", "max_action", "hidden_dim",          "num_hidden_layers",    "reduction",
-    "temperature", "alpha", "alpha_min", "target_entropy",     "update_order"};
+    "temperature", "alpha", "alpha_min", "target_entropy",     "update_order", "precision"};
 
 std::unique_ptr<Learner> make_sac_n(const LearnerSettings& c, const LearnerContext& context, ThreadPool& pool) {
   SacNConfig s;
@@ -65,6 +65,8 @@ std::unique_ptr<Learner> make_sac_n(const LearnerSettings& c, const LearnerConte
   s.alpha_min = c.alpha_min;
   s.target_entropy = c.target_entropy;
   s.order = parse_update_order(c.update_order);
+  s.precision = nn::parse_precision(c.precision);
+  nn::require_precision_supported(s.precision);
   s.seed = context.seed;
   return std::make_unique<SacNLearner>(s, pool);
 }

@@ -63,8 +63,10 @@ UpdateBenchResult run_update_bench(const UpdateBenchOptions& o) {
   config.actor_hidden = o.hidden;
   config.reduction = o.reduction;
   config.order = algo::parse_update_order(o.order);
+  config.precision = nn::parse_precision(o.precision);
   config.seed = o.seed;
   config.validate();
+  nn::require_precision_supported(config.precision);
 
   const int threads = o.threads > 0 ? o.threads : available_cores();
   ThreadPool pool(threads, nn::init_kernel_thread);

@@ -19,6 +19,7 @@ struct UpdateBenchOptions {
   double seconds = 10.0;  // timed part, after warm-up
   std::string reduction = "min";
   std::string order = "official";
+  std::string precision = "fp32";  // fp32 or bf16 (nn/gemm.h)
   std::uint64_t seed = 0;
 };
 

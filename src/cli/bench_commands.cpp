@@ -29,11 +29,13 @@ int run_bench_update(const UpdateArgs& a) {
                      {"peak_rss_mb", r.peak_rss_mb}, {"updates", r.updates}, {"seconds", r.seconds},
                      {"threads", r.threads}, {"num_critics", o.num_critics}, {"eta", o.eta},
                      {"batch_size", o.batch_size}, {"hidden", o.hidden}, {"obs_dim", o.obs_dim},
-                     {"act_dim", o.act_dim}, {"reduction", o.reduction}, {"order", o.order}};
+                     {"act_dim", o.act_dim}, {"reduction", o.reduction}, {"order", o.order},
+                     {"precision", o.precision}};
     std::cout << j.dump() << "\n";
   } else {
-    std::printf("%s N=%d eta=%g batch=%d hidden=%s obs=%d act=%d threads=%d\n", o.eta > 0 ? "EDAC" : "SAC-N",
-                o.num_critics, o.eta, o.batch_size, a.hidden.c_str(), o.obs_dim, o.act_dim, r.threads);
+    std::printf("%s N=%d eta=%g batch=%d hidden=%s obs=%d act=%d threads=%d precision=%s\n",
+                o.eta > 0 ? "EDAC" : "SAC-N", o.num_critics, o.eta, o.batch_size, a.hidden.c_str(), o.obs_dim, o.act_dim,
+                r.threads, o.precision.c_str());
     std::printf("  %.2f updates/s  (%.2f ms/update, %lld updates in %.1f s)\n", r.updates_per_s, r.ms_per_update,
                 r.updates, r.seconds);
     std::printf("  %.1f GFLOP/s achieved  (%.3f GFLOP/update, model count)\n", r.gflops_per_s, r.gflop_per_update);
@@ -107,6 +109,8 @@ void add_bench_update(CLI::App& bench, Commands& out) {
   cmd->add_option("--reduction", o.reduction, "Ensemble reduction: min, mean, mean-K, median, softmin-T")->capture_default_str();
   cmd->add_option("--order", o.order, "Update order: official or corl")->capture_default_str();
   cmd->add_option("--seed", o.seed, "Seed")->capture_default_str();
+  cmd->add_option("--precision", o.precision, "GEMM inputs: fp32 or bf16")->capture_default_str()
+      ->check(CLI::IsMember({"fp32", "bf16"}));
   cmd->add_flag("--json", a->json, "Print one JSON object");
   cmd->footer(
       "GFLOP/s uses the model FLOP count of one update: 2 x the multiply-adds of every dense-layer pass\n"

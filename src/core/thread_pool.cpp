@@ -67,7 +67,7 @@ void ThreadPool::worker_loop(int thread_index) {
   }
 }
 
-void ThreadPool::run(std::size_t count, const std::function<void(std::size_t, int)>& task) {
+void ThreadPool::run(std::size_t count, TaskRef task) {
   if (count == 0) return;
   if (workers_.empty() || count == 1) {
     for (std::size_t i = 0; i < count; ++i) task(i, 0);

@@ -9,9 +9,26 @@
 #include <functional>
 #include <mutex>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 namespace edac {
+
+// A non-owning reference to a task callable `void(std::size_t task, int thread_index)`: unlike
+// std::function it never allocates, so a learner's update can run tasks allocation-free. Valid
+// while the callable lives (for ThreadPool::run, the call's own full expression).
+class TaskRef {
+ public:
+  template <class F, class = std::enable_if_t<!std::is_same_v<std::decay_t<F>, TaskRef>>>
+  TaskRef(F&& f)  // NOLINT: implicit, so run() takes a lambda as it is
+      : object_(const_cast<void*>(static_cast<const void*>(&f))),
+        call_([](void* o, std::size_t task, int thread) { (*static_cast<std::remove_reference_t<F>*>(o))(task, thread); }) {}
+  void operator()(std::size_t task, int thread) const { call_(object_, task, thread); }
+
+ private:
+  void* object_;
+  void (*call_)(void*, std::size_t, int);
+};
 
 class ThreadPool {
  public:
@@ -27,7 +44,7 @@ class ThreadPool {
 
   // Runs task(i, thread_index) for i in [0, count); thread_index in [0, num_threads()).
   // Rethrows the first exception a task threw, after all tasks have finished.
-  void run(std::size_t count, const std::function<void(std::size_t task, int thread_index)>& task);
+  void run(std::size_t count, TaskRef task);
 
  private:
   void worker_loop(int thread_index);
@@ -37,7 +54,7 @@ class ThreadPool {
   std::mutex mutex_;
   std::condition_variable wake_;
   std::condition_variable done_;
-  const std::function<void(std::size_t, int)>* job_ = nullptr;
+  const TaskRef* job_ = nullptr;
   std::size_t job_count_ = 0;
   std::atomic<std::size_t> next_task_{0};
   std::size_t generation_ = 0;

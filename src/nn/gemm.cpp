@@ -1,19 +1,242 @@
 #include "nn/gemm.h"
 
 #include <oneapi/dnnl/dnnl.h>
+#include <immintrin.h>
 #include <omp.h>
 
+#include <cstdint>
+#include <cstring>
 #include <string>
+#include <vector>
 
+#include "core/aligned.h"
 #include "core/error.h"
 
 namespace edac::nn {
+namespace {
+
+thread_local Precision thread_precision = Precision::fp32;
+thread_local bool in_library = false;
+
+struct LibraryCall {
+  LibraryCall() { in_library = true; }
+  ~LibraryCall() { in_library = false; }
+};
+
+void check(dnnl_status_t status, const char* what) {
+  if (status != dnnl_success)
+    throw Error(std::string("oneDNN ") + what + " failed (status " + std::to_string(static_cast<int>(status)) + ")");
+}
+
+std::uint16_t to_bf16_bits(float x) {
+  std::uint32_t u;
+  std::memcpy(&u, &x, sizeof u);
+  const std::uint32_t rounded = (u + 0x7fffu + ((u >> 16) & 1u)) >> 16;  // to nearest, ties to even
+  const bool nan = (u & 0x7fffffffu) > 0x7f800000u;
+  return static_cast<std::uint16_t>(nan ? (u >> 16) | 0x40u : rounded);  // a NaN stays a NaN
+}
+
+void pack_row_portable(int n, const float* src, std::uint16_t* dst) {
+  for (int c = 0; c < n; ++c) dst[c] = to_bf16_bits(src[c]);
+}
+
+// The same rounding with AVX512_BF16's conversion instruction, 32 values at a time. bf16
+// precision is only allowed where oneDNN has a bf16 kernel, and every such CPU has it.
+__attribute__((target("avx512f,avx512bw,avx512bf16"))) void pack_row_avx512(int n, const float* src,
+                                                                             std::uint16_t* dst) {
+  int c = 0;
+  for (; c + 32 <= n; c += 32) {
+    const __m512 lo = _mm512_loadu_ps(src + c), hi = _mm512_loadu_ps(src + c + 16);
+    _mm512_storeu_si512(dst + c, reinterpret_cast<__m512i>(_mm512_cvtne2ps_pbh(hi, lo)));
+  }
+  for (; c < n; ++c) dst[c] = to_bf16_bits(src[c]);
+}
+
+using PackRow = void (*)(int, const float*, std::uint16_t*);
+PackRow choose_pack_row() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512bf16") ? pack_row_avx512 : pack_row_portable;
+}
+
+// rows × cols of a row-major matrix with leading dimension ld, packed into a dense bf16 copy.
+void pack_bf16(int rows, int cols, const float* src, int ld, std::uint16_t* dst) {
+  static const PackRow pack_row = choose_pack_row();
+  if (ld == cols) {
+    pack_row(rows * cols, src, dst);
+    return;
+  }
+  for (int r = 0; r < rows; ++r)
+    pack_row(cols, src + static_cast<std::size_t>(r) * ld, dst + static_cast<std::size_t>(r) * cols);
+}
+
+// One matmul primitive per GEMM shape, made on first use and kept: an update uses a few dozen
+// shapes, each many times. A and B are always dense bf16 copies, so their leading dimensions
+// are not part of the key.
+struct Bf16Matmul {
+  bool trans_a, trans_b;
+  int M, N, K, ldc;
+  float alpha, beta;
+  dnnl_primitive_t primitive = nullptr;
+  dnnl_memory_t a = nullptr, b = nullptr, c = nullptr, scratch = nullptr;
+  std::size_t scratch_bytes = 0;
+};
+
+dnnl_memory_desc_t matrix_desc(int rows, int cols, bool transposed_storage, int ld, dnnl_data_type_t type) {
+  dnnl_memory_desc_t md;
+  const dnnl_dims_t dims{rows, cols};
+  // A logical rows × cols matrix stored as itself (row stride ld) or as its transpose.
+  const dnnl_dims_t strides{transposed_storage ? 1 : ld, transposed_storage ? ld : 1};
+  check(dnnl_memory_desc_init_by_strides(&md, 2, dims, type, strides), "memory descriptor");
+  return md;
+}
+
+class Bf16Context {
+ public:
+  Bf16Context() {
+    check(dnnl_engine_create(&engine_, dnnl_cpu, 0), "engine creation");
+    check(dnnl_stream_create(&stream_, engine_, dnnl_stream_default_flags), "stream creation");
+  }
+  ~Bf16Context() {
+    for (Bf16Matmul& m : matmuls_) {
+      for (dnnl_memory_t mem : {m.a, m.b, m.c, m.scratch})
+        if (mem) dnnl_memory_destroy(mem);
+      if (m.primitive) dnnl_primitive_destroy(m.primitive);
+    }
+    dnnl_stream_destroy(stream_);
+    dnnl_engine_destroy(engine_);
+  }
+  Bf16Context(const Bf16Context&) = delete;
+  Bf16Context& operator=(const Bf16Context&) = delete;
+
+  void gemm(bool ta, bool tb, int M, int N, int K, float alpha, const float* A, int lda, const float* B, int ldb,
+            float beta, float* C, int ldc) {
+    const std::size_t a_size = static_cast<std::size_t>(M) * K, b_size = static_cast<std::size_t>(K) * N;
+    if (a_.size() < a_size) a_.resize(a_size);  // grows in the first update only
+    if (b_.size() < b_size) b_.resize(b_size);
+    if (ta) pack_bf16(K, M, A, lda, a_.data()); else pack_bf16(M, K, A, lda, a_.data());
+    if (tb) pack_bf16(N, K, B, ldb, b_.data()); else pack_bf16(K, N, B, ldb, b_.data());
+    Bf16Matmul& m = find(ta, tb, M, N, K, alpha, beta, ldc);
+    const LibraryCall call;
+    check(dnnl_memory_set_data_handle(m.a, a_.data()), "set_data_handle");
+    check(dnnl_memory_set_data_handle(m.b, b_.data()), "set_data_handle");
+    check(dnnl_memory_set_data_handle(m.c, C), "set_data_handle");
+    if (m.scratch) check(dnnl_memory_set_data_handle(m.scratch, scratch_.data()), "set_data_handle");
+    const dnnl_exec_arg_t args[4] = {
+        {DNNL_ARG_SRC, m.a}, {DNNL_ARG_WEIGHTS, m.b}, {DNNL_ARG_DST, m.c}, {DNNL_ARG_SCRATCHPAD, m.scratch}};
+    check(dnnl_primitive_execute(m.primitive, stream_, m.scratch ? 4 : 3, args), "bf16 matmul");
+  }
+
+  // The implementation oneDNN picks for a bf16 GEMM of this size ("brg:avx512_core_amx_bf16", ...).
+  std::string implementation(int M, int N, int K) {
+    const Bf16Matmul& m = find(false, false, M, N, K, 1.0f, 0.0f, N);
+    const_dnnl_primitive_desc_t pd = nullptr;
+    check(dnnl_primitive_get_primitive_desc(m.primitive, &pd), "primitive query");
+    const char* info = nullptr;
+    check(dnnl_primitive_desc_query(pd, dnnl_query_impl_info_str, 0, &info), "primitive query");
+    return info ? info : "";
+  }
+
+ private:
+  Bf16Matmul& find(bool ta, bool tb, int M, int N, int K, float alpha, float beta, int ldc) {
+    for (Bf16Matmul& m : matmuls_)
+      if (m.trans_a == ta && m.trans_b == tb && m.M == M && m.N == N && m.K == K && m.ldc == ldc && m.alpha == alpha &&
+          m.beta == beta)
+        return m;
+    return create(ta, tb, M, N, K, alpha, beta, ldc);
+  }
+
+  Bf16Matmul& create(bool ta, bool tb, int M, int N, int K, float alpha, float beta, int ldc) {
+    const LibraryCall call;
+    Bf16Matmul m{ta, tb, M, N, K, ldc, alpha, beta};
+    const dnnl_memory_desc_t a = matrix_desc(M, K, ta, ta ? M : K, dnnl_bf16);
+    const dnnl_memory_desc_t b = matrix_desc(K, N, tb, tb ? K : N, dnnl_bf16);
+    const dnnl_memory_desc_t c = matrix_desc(M, N, false, ldc, dnnl_f32);
+    dnnl_matmul_desc_t desc;
+    check(dnnl_matmul_desc_init(&desc, &a, &b, nullptr, &c), "matmul descriptor");
+    dnnl_primitive_attr_t attr = nullptr;
+    check(dnnl_primitive_attr_create(&attr), "attribute creation");
+    check(dnnl_primitive_attr_set_scratchpad_mode(attr, dnnl_scratchpad_mode_user), "scratchpad mode");
+    if (alpha != 1.0f) check(dnnl_primitive_attr_set_output_scales(attr, 1, 0, &alpha), "output scale");
+    dnnl_post_ops_t post_ops = nullptr;
+    if (beta != 0.0f) {
+      // C = alpha·AB + beta·C: the sum post-op adds beta times what C held.
+      check(dnnl_post_ops_create(&post_ops), "post-op creation");
+      check(dnnl_post_ops_append_sum(post_ops, beta), "sum post-op");
+      check(dnnl_primitive_attr_set_post_ops(attr, post_ops), "post-ops");
+    }
+    dnnl_primitive_desc_t pd = nullptr;
+    const dnnl_status_t made = dnnl_primitive_desc_create(&pd, &desc, attr, engine_, nullptr);
+    if (post_ops) dnnl_post_ops_destroy(post_ops);
+    dnnl_primitive_attr_destroy(attr);
+    check(made, "bf16 matmul creation");
+    const dnnl_memory_desc_t* scratch = dnnl_primitive_desc_query_md(pd, dnnl_query_scratchpad_md, 0);
+    m.scratch_bytes = scratch ? dnnl_memory_desc_get_size(scratch) : 0;
+    check(dnnl_primitive_create(&m.primitive, pd), "bf16 matmul creation");
+    check(dnnl_memory_create(&m.a, &a, engine_, DNNL_MEMORY_NONE), "memory creation");
+    check(dnnl_memory_create(&m.b, &b, engine_, DNNL_MEMORY_NONE), "memory creation");
+    check(dnnl_memory_create(&m.c, &c, engine_, DNNL_MEMORY_NONE), "memory creation");
+    if (m.scratch_bytes > 0) {
+      check(dnnl_memory_create(&m.scratch, scratch, engine_, DNNL_MEMORY_NONE), "memory creation");
+      if (scratch_.size() < m.scratch_bytes) scratch_.resize(m.scratch_bytes);
+    }
+    dnnl_primitive_desc_destroy(pd);
+    matmuls_.push_back(m);
+    return matmuls_.back();
+  }
+
+  dnnl_engine_t engine_ = nullptr;
+  dnnl_stream_t stream_ = nullptr;
+  std::vector<Bf16Matmul> matmuls_;
+  AlignedVector<std::uint16_t> a_, b_;
+  AlignedVector<unsigned char> scratch_;
+};
+
+Bf16Context& bf16_context() {
+  thread_local Bf16Context context;
+  return context;
+}
+
+}  // namespace
 
 void init_kernel_thread() { omp_set_num_threads(1); }
+
+Precision parse_precision(const std::string& name) {
+  if (name == "fp32") return Precision::fp32;
+  if (name == "bf16") return Precision::bf16;
+  throw Error("unknown precision '" + name + "'; valid: fp32, bf16");
+}
+
+std::string to_string(Precision precision) { return precision == Precision::bf16 ? "bf16" : "fp32"; }
+
+void require_precision_supported(Precision precision) {
+  if (precision != Precision::bf16) return;
+  const std::string impl = bf16_context().implementation(256, 256, 256);
+  if (impl.find("ref") != std::string::npos || impl.find("bf16") == std::string::npos)
+    throw Error("precision bf16: this CPU has no bf16 matrix unit oneDNN can use (it needs AVX512_BF16 or AMX; oneDNN "
+                "offers only '" + impl + "', far slower than fp32); use precision fp32");
+}
+
+PrecisionScope::PrecisionScope(Precision precision) : previous_(thread_precision) { thread_precision = precision; }
+PrecisionScope::~PrecisionScope() { thread_precision = previous_; }
+Precision current_precision() { return thread_precision; }
+
+float round_to_bf16(float x) {
+  const std::uint32_t u = static_cast<std::uint32_t>(to_bf16_bits(x)) << 16;
+  float y;
+  std::memcpy(&y, &u, sizeof y);
+  return y;
+}
+
+bool inside_gemm_library() { return in_library; }
 
 void gemm(bool trans_a, bool trans_b, int M, int N, int K, float alpha, const float* A, int lda,
           const float* B, int ldb, float beta, float* C, int ldc) {
   if (M == 0 || N == 0) return;
+  if (thread_precision == Precision::bf16 && K > 0) {
+    bf16_context().gemm(trans_a, trans_b, M, N, K, alpha, A, lda, B, ldb, beta, C, ldc);
+    return;
+  }
+  const LibraryCall call;
   const dnnl_status_t status = dnnl_sgemm(trans_a ? 'T' : 'N', trans_b ? 'T' : 'N', M, N, K, alpha, A, lda, B,
                                           ldb, beta, C, ldc);
   if (status != dnnl_success)

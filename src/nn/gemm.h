@@ -1,12 +1,12 @@
 // The GEMM provider. Row-major C[M×N] = alpha · op(A) · op(B) + beta · C, where op(A) is
 // A (stored M×K, leading dimension lda) or Aᵀ (stored K×M), and likewise for B.
 //
-// float goes to oneDNN's sgemm, chosen by measurement on the development machine
-// (AMD Zen 5, one thread, 256×256×256): oneDNN 2.6 sgemm 207–220 GFLOP/s for NN, NT and TN
-// alike, against ~100 for Debian's OpenBLAS with its default kernel selection.
-// oneDNN dispatches to AVX-512 or AVX2 kernels at run time.
-// double is a plain loop, used by the gradient checks in tests.
+// float goes to oneDNN: its sgemm in fp32, or, in bf16 precision, its matmul primitive with
+// A and B rounded to bfloat16 and fp32 accumulation and output (AMX or AVX512_BF16 kernels,
+// chosen by oneDNN at run time). Chosen by measurement (docs/performance.md#the-gemm-provider).
+// double is a plain loop, used by the gradient checks in tests; it ignores the precision.
 #pragma once
+#include <string>
 
 namespace edac::nn {
 
@@ -18,5 +18,38 @@ void gemm(bool trans_a, bool trans_b, int M, int N, int K, double alpha, const d
 // Call once on every thread that runs kernels: oneDNN's GEMM runs on the calling thread only,
 // because edac parallelises over ensemble members itself.
 void init_kernel_thread();
+
+// The precision of the float GEMMs' inputs. Everything else (weights, Adam, reductions,
+// losses, the EDAC cosine terms) stays fp32 (docs/performance.md#bf16-training).
+enum class Precision { fp32, bf16 };
+// "fp32" or "bf16"; anything else is an edac::Error listing both.
+Precision parse_precision(const std::string& name);
+std::string to_string(Precision precision);
+// Throws edac::Error when this CPU has no bf16 matmul kernel in oneDNN (it needs AVX512_BF16
+// or AMX; without them oneDNN would run a reference loop hundreds of times slower).
+void require_precision_supported(Precision precision);
+
+// The precision of the float GEMMs on this thread while the scope lives (fp32 outside any
+// scope). A learner opens one around its update on every thread that runs its kernels, so
+// a bf16 learner and an fp32 evaluation can share threads.
+class PrecisionScope {
+ public:
+  explicit PrecisionScope(Precision precision);
+  ~PrecisionScope();
+  PrecisionScope(const PrecisionScope&) = delete;
+  PrecisionScope& operator=(const PrecisionScope&) = delete;
+
+ private:
+  Precision previous_;
+};
+Precision current_precision();
+
+// Rounds to the nearest bfloat16 (ties to even) and back: what a bf16 GEMM sees of x.
+float round_to_bf16(float x);
+
+// True while this thread is inside a oneDNN call. oneDNN allocates a few small blocks per
+// call (its sgemm a packing buffer, its matmul an argument map), which no caller can avoid;
+// the allocation-counting test tells those apart from edac's own with this.
+bool inside_gemm_library();
 
 }  // namespace edac::nn
