@@ -207,6 +207,7 @@ add_executable(edac_tests
   tests/test_policy_api.cpp
   tests/test_train.cpp
   tests/test_run_status.cpp
+  tests/test_bf16.cpp
   tests/test_registry.cpp
   tests/test_act_process.cpp
   tests/test_act_hardening.cpp
@@ -219,6 +220,17 @@ target_compile_definitions(edac_tests PRIVATE EDAC_BINARY="$<TARGET_FILE:edac>")
 add_dependencies(edac_tests edac)
 include(GoogleTest)
 gtest_discover_tests(edac_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# Heap allocations per update, counted by a malloc replaced in the test program itself; AddressSanitizer
+# replaces malloc too, so the sanitizer build leaves this one test out (docs/testing.md).
+if(NOT EDAC_SANITIZE)
+  add_executable(edac_allocation_tests tests/test_allocations.cpp tests/test_main.cpp)
+  target_compile_options(edac_allocation_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
+  target_link_libraries(edac_allocation_tests PRIVATE edac_engine GTest::gtest)
+  gtest_discover_tests(edac_allocation_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+else()
+  message(STATUS "EDAC_SANITIZE: the allocation-counting test (tests/test_allocations.cpp) is not built")
+endif()
 
 # The command line itself, exercised as a user would run it.
 add_test(NAME cli_bench_update_json COMMAND ${CMAKE_COMMAND}

@@ -23,7 +23,8 @@ struct Trained {
   std::unique_ptr<algo::SacN<float>> learner;
 };
 
-Trained train_bandit(int num_critics, double eta, int updates, std::uint64_t seed, double gamma = 0.0) {
+Trained train_bandit(int num_critics, double eta, int updates, std::uint64_t seed, double gamma = 0.0,
+                     nn::Precision precision = nn::Precision::fp32) {
   algo::SacNConfig c;
   c.obs_dim = 1;
   c.act_dim = 1;
@@ -35,6 +36,7 @@ Trained train_bandit(int num_critics, double eta, int updates, std::uint64_t see
   c.actor_learning_rate = c.critic_learning_rate = c.alpha_learning_rate = 1e-3;
   c.seed = seed;
   c.gamma = gamma;
+  c.precision = precision;
   Trained t;
   t.pool = std::make_unique<ThreadPool>(2, nn::init_kernel_thread);
   t.learner = std::make_unique<algo::SacN<float>>(c, *t.pool);
@@ -105,11 +107,17 @@ double mean_ood_overestimation(const algo::SacN<float>& l, double gamma) {
   return sum / n;
 }
 
-class BanditLearning : public ::testing::TestWithParam<std::tuple<int, double>> {};
+class BanditLearning : public ::testing::TestWithParam<std::tuple<int, double, const char*>> {};
 
 TEST_P(BanditLearning, RecoversOptimumAndStaysPessimisticOutOfDistribution) {
-  const auto [N, eta] = GetParam();
-  const Trained t = train_bandit(N, eta, 2500, 11);
+  const auto [N, eta, precision_name] = GetParam();
+  const nn::Precision precision = nn::parse_precision(precision_name);
+  try {
+    nn::require_precision_supported(precision);
+  } catch (const Error& e) {
+    GTEST_SKIP() << e.what();
+  }
+  const Trained t = train_bandit(N, eta, 2500, 11, 0.0, precision);
   const auto& l = *t.learner;
   for (float s : kStates) {
     // The greedy action is the closed-form optimum (the data spans ±0.2 around it).
@@ -123,7 +131,9 @@ TEST_P(BanditLearning, RecoversOptimumAndStaysPessimisticOutOfDistribution) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(SacNAndEdac, BanditLearning, ::testing::Values(std::make_tuple(10, 0.0), std::make_tuple(10, 1.0)));
+INSTANTIATE_TEST_SUITE_P(SacNAndEdac, BanditLearning,
+                         ::testing::Values(std::make_tuple(10, 0.0, "fp32"), std::make_tuple(10, 1.0, "fp32"),
+                                           std::make_tuple(10, 0.0, "bf16"), std::make_tuple(10, 1.0, "bf16")));
 
 TEST(BanditLearning, WithBootstrappingASingleCriticOverestimatesWhereEnsemblesDoNot) {
   // The same bandit, repeated (no terminals, γ = 0.9): the actor's actions at s' enter the

@@ -38,6 +38,7 @@ BehaviourCloning::BehaviourCloning(const BcConfig& config)
 UpdateMetrics BehaviourCloning::update(const Batch<float>& batch) {
   const int B = config_.batch_size, A = config_.act_dim;
   check_batch(batch, B, config_.obs_dim, A, BatchUse::state_action);
+  const nn::PrecisionScope scope(config_.precision);
   const float* obs = batch.observations.data();
 
   // L = −mean_b log π(a_b|s_b).
@@ -75,7 +76,7 @@ LearnerEntry bc_entry() {
   LearnerEntry e;
   e.name = "bc";
   e.summary = "Behaviour cloning: the tanh-Gaussian actor fitted to the dataset's actions";
-  e.keys = {"batch_size", "actor_learning_rate", "max_action", "hidden_dim", "num_hidden_layers"};
+  e.keys = {"batch_size", "actor_learning_rate", "max_action", "hidden_dim", "num_hidden_layers", "precision"};
   e.make = [](const LearnerSettings& c, const LearnerContext& context, ThreadPool&) -> std::unique_ptr<Learner> {
     BcConfig b;
     b.obs_dim = context.obs_dim;
@@ -84,6 +85,8 @@ LearnerEntry bc_entry() {
     b.batch_size = c.batch_size;
     b.actor_learning_rate = c.actor_learning_rate;
     b.max_action = c.max_action;
+    b.precision = nn::parse_precision(c.precision);
+    nn::require_precision_supported(b.precision);
     b.seed = context.seed;
     return std::make_unique<BehaviourCloning>(b);
   };

@@ -20,6 +20,7 @@ struct BcConfig {
   int batch_size = 256;
   double actor_learning_rate = 3e-4;
   double max_action = 1.0;
+  nn::Precision precision = nn::Precision::fp32;  // of the float GEMMs' inputs (nn/gemm.h)
   std::uint64_t seed = 0;
 
   void validate() const;

@@ -215,6 +215,7 @@ void Cql::critic_member(int k, int) {
 UpdateMetrics Cql::update(const Batch<float>& batch) {
   const int O = config_.obs_dim;
   check_batch(batch, B_, O, A_);
+  const nn::PrecisionScope scope(config_.precision);
 
   draw_noise();
   const float alpha = this->alpha();
@@ -233,7 +234,7 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
   build_inputs(batch);
 
   // Q'_k(s', a') and Q_k(s, ã) for both critics.
-  pool_.run(2, [&](std::size_t task, int) {
+  run_with_precision(pool_, config_.precision, 2, [&](std::size_t task, int) {
     const int k = static_cast<int>(task);
     nn::mlp_forward(critics_.shape, target_critics_.member(k), B_, x_next_.data(), in_, all_hidden_[k].layers(),
                     q_next_.data() + static_cast<std::size_t>(k) * B_);
@@ -259,7 +260,7 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
   }
   alpha_grad *= inv_B;
 
-  pool_.run(2, [&](std::size_t task, int thread) { critic_member(static_cast<int>(task), thread); });
+  run_with_precision(pool_, config_.precision, 2, [&](std::size_t task, int thread) { critic_member(static_cast<int>(task), thread); });
 
   std::vector<float>& d_action = d_action_;
   for (std::size_t i = 0; i < d_action.size(); ++i)
@@ -288,7 +289,7 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
                 actor_grads_.data());
   const nn::AdamConfig critic_cfg{config_.critic_learning_rate};
   const nn::AdamStepScalars critic_scalars = nn::begin_adam_step(critic_adam_, critic_cfg);
-  pool_.run(2, [&](std::size_t task, int) {
+  run_with_precision(pool_, config_.precision, 2, [&](std::size_t task, int) {
     const std::size_t P = critics_.member_size(), off = task * P;
     nn::adam_update_with_polyak(critic_cfg, critic_scalars, P, critics_.params.data() + off,
                                 critic_grads_.data() + off, critic_adam_.m.data() + off, critic_adam_.v.data() + off,
@@ -348,6 +349,8 @@ std::unique_ptr<Learner> make_cql(const LearnerSettings& c, const LearnerContext
   q.cql_clip_diff_min = c.cql_clip_diff_min;
   q.cql_clip_diff_max = c.cql_clip_diff_max;
   q.orthogonal_init = c.orthogonal_init;
+  q.precision = nn::parse_precision(c.precision);
+  nn::require_precision_supported(q.precision);
   q.seed = context.seed;
   return std::make_unique<Cql>(q, pool);
 }
@@ -361,7 +364,7 @@ LearnerEntry cql_entry() {
   e.keys = {"batch_size", "actor_learning_rate", "critic_learning_rate", "alpha_learning_rate", "gamma", "tau",
             "max_action", "hidden_dim", "num_hidden_layers", "temperature", "alpha", "target_entropy", "cql_n_actions",
             "cql_temp", "cql_alpha", "cql_importance_sample", "cql_clip_diff_min", "cql_clip_diff_max",
-            "backup_entropy", "orthogonal_init", "q_n_hidden_layers"};
+            "backup_entropy", "orthogonal_init", "q_n_hidden_layers", "precision"};
   e.make = make_cql;
   // The actor, and two critics that see the data and 3 × cql_n_actions sampled actions a row.
   e.estimated_bytes = [](const LearnerSettings& c, const LearnerContext& context) {

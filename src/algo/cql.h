@@ -54,6 +54,7 @@ struct CqlConfig {
   double cql_clip_diff_min = -std::numeric_limits<double>::infinity();
   double cql_clip_diff_max = std::numeric_limits<double>::infinity();
   bool orthogonal_init = true;
+  nn::Precision precision = nn::Precision::fp32;  // of the float GEMMs' inputs (nn/gemm.h)
   std::uint64_t seed = 0;
 
   void validate() const;

@@ -12,8 +12,10 @@
 #include "core/error.h"
 #include "core/rng.h"
 #include "core/state_visitor.h"
+#include "core/thread_pool.h"
 #include "nn/actor.h"
 #include "nn/adam.h"
+#include "nn/gemm.h"
 
 namespace edac::algo {
 
@@ -68,6 +70,16 @@ inline void check_optimizer_steps(long long step,
     if (state->step != 0 && state->step != step)
       throw Error(std::string("learner.") + name + ".step = " + std::to_string(state->step) + " does not match learner.step = " +
                   std::to_string(step) + " (the checkpoint was altered?)");
+}
+
+// pool.run with the learner's GEMM precision on every thread that runs a task (nn/gemm.h):
+// the precision is per thread, and a pool's threads are shared with fp32 work.
+template <class F>
+void run_with_precision(ThreadPool& pool, nn::Precision precision, std::size_t count, F&& task) {
+  pool.run(count, [&](std::size_t i, int thread) {
+    const nn::PrecisionScope scope(precision);
+    task(i, thread);
+  });
 }
 
 class Learner {

@@ -145,14 +145,9 @@ class SacN {
     std::vector<int> rows;  // rows a member's actor-loss weight touches
   };
 
-  // pool_.run with this learner's GEMM precision on every thread that runs a task.
   template <class F>
   void run(std::size_t count, F&& task) {
-    const nn::Precision precision = config_.precision;
-    pool_.run(count, [&](std::size_t i, int t) {
-      const nn::PrecisionScope scope(precision);
-      task(i, t);
-    });
+    run_with_precision(pool_, config_.precision, count, task);
   }
   // The corl order needs the third (α) noise set too.
   void check_noise(const UpdateNoise<T>& noise, UpdateOrder order) const;

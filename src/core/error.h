@@ -36,5 +36,10 @@ inline std::string untagged_message(const std::exception& e) {
 inline void require(bool condition, const std::string& message) {
   if (!condition) throw Error(message);
 }
+// The same for a literal message: nothing is built unless it fails, so a check in an update
+// allocates nothing.
+inline void require(bool condition, const char* message) {
+  if (!condition) throw Error(message);
+}
 
 }  // namespace edac
