@@ -61,9 +61,11 @@ TEST(Bf16, GemmIsTheExactProductOfTheRoundedInputsWithFp32Accumulation) {
     int ldc_pad;
   };
   // Every transpose the kernels use, beta 0 and 1 (weight gradients accumulate), and a C with
-  // a leading dimension wider than N (the input-gradient columns).
+  // a leading dimension wider than N (the input-gradient columns); row counts that are not a
+  // multiple of 32 go through the padded path.
   for (const Case c : {Case{false, false, 37, 50, 23, 0.f, 0}, Case{false, true, 64, 6, 256, 0.f, 17},
-                       Case{true, false, 23, 256, 130, 1.f, 0}, Case{false, false, 300, 256, 256, 0.f, 0}}) {
+                       Case{true, false, 23, 256, 130, 1.f, 0}, Case{false, false, 300, 256, 256, 0.f, 0},
+                       Case{false, true, 45, 6, 64, 1.f, 11}}) {
     const int lda = c.ta ? c.M : c.K, ldb = c.tb ? c.K : c.N, ldc = c.N + c.ldc_pad;
     std::vector<float> A(static_cast<std::size_t>(c.M) * c.K), B(static_cast<std::size_t>(c.K) * c.N),
         C(static_cast<std::size_t>(c.M) * ldc);

@@ -38,7 +38,9 @@ BehaviourCloning::BehaviourCloning(const BcConfig& config)
 UpdateMetrics BehaviourCloning::update(const Batch<float>& batch) {
   const int B = config_.batch_size, A = config_.act_dim;
   check_batch(batch, B, config_.obs_dim, A, BatchUse::state_action);
-  const nn::PrecisionScope scope(config_.precision);
+  int width = std::max(config_.obs_dim, 2 * A);
+  for (int h : config_.actor_hidden) width = std::max(width, h);
+  const nn::PrecisionScope scope(config_.precision, {B, width});
   const float* obs = batch.observations.data();
 
   // L = −mean_b log π(a_b|s_b).

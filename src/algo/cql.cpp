@@ -46,6 +46,10 @@ Cql::Cql(const CqlConfig& config, ThreadPool& pool)
       actor_(config.obs_dim, config.act_dim, config.actor_hidden, static_cast<float>(config.max_action)),
       critics_(2, config.obs_dim, config.act_dim, config.critic_hidden),
       noise_rng_(config.seed, "policy_noise") {
+  int width = std::max(in_, 2 * A_);
+  for (int h : config.critic_hidden) width = std::max(width, h);
+  for (int h : config.actor_hidden) width = std::max(width, h);
+  gemm_bounds_ = {rows_, width};
   Rng init_rng(config.seed, "init");
   nn::init_actor_official(actor_, init_rng);
   if (config.orthogonal_init)
@@ -215,7 +219,7 @@ void Cql::critic_member(int k, int) {
 UpdateMetrics Cql::update(const Batch<float>& batch) {
   const int O = config_.obs_dim;
   check_batch(batch, B_, O, A_);
-  const nn::PrecisionScope scope(config_.precision);
+  const nn::PrecisionScope scope(config_.precision, gemm_bounds_);
 
   draw_noise();
   const float alpha = this->alpha();
@@ -234,7 +238,7 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
   build_inputs(batch);
 
   // Q'_k(s', a') and Q_k(s, ã) for both critics.
-  run_with_precision(pool_, config_.precision, 2, [&](std::size_t task, int) {
+  run_with_precision(pool_, config_.precision, gemm_bounds_, 2, [&](std::size_t task, int) {
     const int k = static_cast<int>(task);
     nn::mlp_forward(critics_.shape, target_critics_.member(k), B_, x_next_.data(), in_, all_hidden_[k].layers(),
                     q_next_.data() + static_cast<std::size_t>(k) * B_);
@@ -260,7 +264,7 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
   }
   alpha_grad *= inv_B;
 
-  run_with_precision(pool_, config_.precision, 2, [&](std::size_t task, int thread) { critic_member(static_cast<int>(task), thread); });
+  run_with_precision(pool_, config_.precision, gemm_bounds_, 2, [&](std::size_t task, int thread) { critic_member(static_cast<int>(task), thread); });
 
   std::vector<float>& d_action = d_action_;
   for (std::size_t i = 0; i < d_action.size(); ++i)
@@ -289,7 +293,7 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
                 actor_grads_.data());
   const nn::AdamConfig critic_cfg{config_.critic_learning_rate};
   const nn::AdamStepScalars critic_scalars = nn::begin_adam_step(critic_adam_, critic_cfg);
-  run_with_precision(pool_, config_.precision, 2, [&](std::size_t task, int) {
+  run_with_precision(pool_, config_.precision, gemm_bounds_, 2, [&](std::size_t task, int) {
     const std::size_t P = critics_.member_size(), off = task * P;
     nn::adam_update_with_polyak(critic_cfg, critic_scalars, P, critics_.params.data() + off,
                                 critic_grads_.data() + off, critic_adam_.m.data() + off, critic_adam_.v.data() + off,

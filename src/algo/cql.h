@@ -79,6 +79,7 @@ class Cql final : public Learner {
   CqlConfig config_;
   ThreadPool& pool_;
   int B_, A_, n_, in_, rows_;  // rows_ = B (dataset) + 3nB (samples)
+  nn::GemmBounds gemm_bounds_;  // the largest GEMM operands of an update (rows_ rows)
   double target_entropy_;
 
   nn::TanhGaussianActor<float> actor_;

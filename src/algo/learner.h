@@ -75,9 +75,9 @@ inline void check_optimizer_steps(long long step,
 // pool.run with the learner's GEMM precision on every thread that runs a task (nn/gemm.h):
 // the precision is per thread, and a pool's threads are shared with fp32 work.
 template <class F>
-void run_with_precision(ThreadPool& pool, nn::Precision precision, std::size_t count, F&& task) {
+void run_with_precision(ThreadPool& pool, nn::Precision precision, nn::GemmBounds bounds, std::size_t count, F&& task) {
   pool.run(count, [&](std::size_t i, int thread) {
-    const nn::PrecisionScope scope(precision);
+    const nn::PrecisionScope scope(precision, bounds);
     task(i, thread);
   });
 }

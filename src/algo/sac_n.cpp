@@ -138,6 +138,14 @@ SacN<T>::SacN(const SacNConfig& config, ThreadPool& pool)
 }
 
 template <class T>
+nn::GemmBounds SacN<T>::gemm_bounds() const {
+  int width = in_;
+  for (int h : config_.critic_hidden) width = std::max(width, h);
+  for (int h : config_.actor_hidden) width = std::max(width, h);
+  return {B_, std::max(width, 2 * A_)};
+}
+
+template <class T>
 T SacN<T>::alpha() const {
   return config_.temperature == TemperatureMode::fixed ? T(config_.alpha) : std::exp(log_alpha_);
 }
@@ -427,7 +435,7 @@ template <class T>
 UpdateStats SacN<T>::update(const Batch<T>& batch, const UpdateNoise<T>& noise) {
   check_batch(batch, B_, obs_dim_, A_);
   check_noise(noise, config_.order);
-  const nn::PrecisionScope scope(config_.precision);
+  const nn::PrecisionScope scope(config_.precision, gemm_bounds());
   UpdateStats stats = config_.order == UpdateOrder::official ? update_official(batch, noise) : update_corl(batch, noise);
   stats.step = ++step_;
   return stats;
@@ -482,7 +490,7 @@ template <class T>
 Gradients<T> SacN<T>::compute_gradients(const Batch<T>& batch, const UpdateNoise<T>& noise) {
   check_batch(batch, B_, obs_dim_, A_);
   check_noise(noise, UpdateOrder::official);  // the gradients are the official order's
-  const nn::PrecisionScope scope(config_.precision);
+  const nn::PrecisionScope scope(config_.precision, gemm_bounds());
   Gradients<T> out;
   gradients_official(batch, noise, alpha(), out.losses, &out.log_alpha);
   out.actor.assign(actor_grads_.begin(), actor_grads_.end());

@@ -145,9 +145,11 @@ class SacN {
     std::vector<int> rows;  // rows a member's actor-loss weight touches
   };
 
+  // The largest GEMM operands of an update: B rows, the widest layer or input.
+  nn::GemmBounds gemm_bounds() const;
   template <class F>
   void run(std::size_t count, F&& task) {
-    run_with_precision(pool_, config_.precision, count, task);
+    run_with_precision(pool_, config_.precision, gemm_bounds(), count, task);
   }
   // The corl order needs the third (α) noise set too.
   void check_noise(const UpdateNoise<T>& noise, UpdateOrder order) const;

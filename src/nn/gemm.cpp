@@ -4,6 +4,7 @@
 #include <immintrin.h>
 #include <omp.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <string>
@@ -95,6 +96,7 @@ class Bf16Context {
   Bf16Context() {
     check(dnnl_engine_create(&engine_, dnnl_cpu, 0), "engine creation");
     check(dnnl_stream_create(&stream_, engine_, dnnl_stream_default_flags), "stream creation");
+    matmuls_.reserve(kShapes);
   }
   ~Bf16Context() {
     for (Bf16Matmul& m : matmuls_) {
@@ -110,20 +112,45 @@ class Bf16Context {
 
   void gemm(bool ta, bool tb, int M, int N, int K, float alpha, const float* A, int lda, const float* B, int ldb,
             float beta, float* C, int ldc) {
-    const std::size_t a_size = static_cast<std::size_t>(M) * K, b_size = static_cast<std::size_t>(K) * N;
+    // A row count that changes from update to update (the rows where a member is the minimum)
+    // is padded to a multiple of 32 with zero rows, so that a few primitives serve every count
+    // instead of one being made for each new count.
+    const int Mp = ta || M % 32 == 0 ? M : (M + 31) / 32 * 32;
+    const std::size_t a_size = static_cast<std::size_t>(Mp) * K, b_size = static_cast<std::size_t>(K) * N;
     if (a_.size() < a_size) a_.resize(a_size);  // grows in the first update only
     if (b_.size() < b_size) b_.resize(b_size);
     if (ta) pack_bf16(K, M, A, lda, a_.data()); else pack_bf16(M, K, A, lda, a_.data());
+    if (Mp > M) std::fill(a_.begin() + static_cast<std::ptrdiff_t>(M) * K, a_.begin() + static_cast<std::ptrdiff_t>(a_size), 0);
     if (tb) pack_bf16(N, K, B, ldb, b_.data()); else pack_bf16(K, N, B, ldb, b_.data());
-    Bf16Matmul& m = find(ta, tb, M, N, K, alpha, beta, ldc);
-    const LibraryCall call;
-    check(dnnl_memory_set_data_handle(m.a, a_.data()), "set_data_handle");
-    check(dnnl_memory_set_data_handle(m.b, b_.data()), "set_data_handle");
-    check(dnnl_memory_set_data_handle(m.c, C), "set_data_handle");
-    if (m.scratch) check(dnnl_memory_set_data_handle(m.scratch, scratch_.data()), "set_data_handle");
-    const dnnl_exec_arg_t args[4] = {
-        {DNNL_ARG_SRC, m.a}, {DNNL_ARG_WEIGHTS, m.b}, {DNNL_ARG_DST, m.c}, {DNNL_ARG_SCRATCHPAD, m.scratch}};
-    check(dnnl_primitive_execute(m.primitive, stream_, m.scratch ? 4 : 3, args), "bf16 matmul");
+    float* out = C;
+    int ld_out = ldc;
+    if (Mp > M) {
+      if (c_.size() < static_cast<std::size_t>(Mp) * N) c_.resize(static_cast<std::size_t>(Mp) * N);
+      out = c_.data();
+      ld_out = N;
+      if (beta != 0.0f)
+        for (int r = 0; r < M; ++r) std::copy_n(C + static_cast<std::size_t>(r) * ldc, N, out + static_cast<std::size_t>(r) * N);
+    }
+    Bf16Matmul& m = find(ta, tb, Mp, N, K, alpha, beta, ld_out);
+    {
+      const LibraryCall call;
+      check(dnnl_memory_set_data_handle(m.a, a_.data()), "set_data_handle");
+      check(dnnl_memory_set_data_handle(m.b, b_.data()), "set_data_handle");
+      check(dnnl_memory_set_data_handle(m.c, out), "set_data_handle");
+      if (m.scratch) check(dnnl_memory_set_data_handle(m.scratch, scratch_.data()), "set_data_handle");
+      const dnnl_exec_arg_t args[4] = {
+          {DNNL_ARG_SRC, m.a}, {DNNL_ARG_WEIGHTS, m.b}, {DNNL_ARG_DST, m.c}, {DNNL_ARG_SCRATCHPAD, m.scratch}};
+      check(dnnl_primitive_execute(m.primitive, stream_, m.scratch ? 4 : 3, args), "bf16 matmul");
+    }
+    if (out != C)
+      for (int r = 0; r < M; ++r) std::copy_n(out + static_cast<std::size_t>(r) * N, N, C + static_cast<std::size_t>(r) * ldc);
+  }
+
+  void reserve(GemmBounds bounds) {
+    const std::size_t n = static_cast<std::size_t>((bounds.rows + 31) / 32 * 32) * bounds.width;
+    if (a_.size() < n) a_.resize(n);
+    if (b_.size() < n) b_.resize(n);
+    if (c_.size() < n) c_.resize(n);
   }
 
   // The implementation oneDNN picks for a bf16 GEMM of this size ("brg:avx512_core_amx_bf16", ...).
@@ -146,8 +173,11 @@ class Bf16Context {
   }
 
   Bf16Matmul& create(bool ta, bool tb, int M, int N, int K, float alpha, float beta, int ldc) {
-    const LibraryCall call;
+    // More shapes than an update has means a caller's shapes keep changing: say so rather than
+    // grow without bound.
+    require(matmuls_.size() < kShapes, "bf16 GEMM: more than 512 distinct GEMM shapes on one thread");
     Bf16Matmul m{ta, tb, M, N, K, ldc, alpha, beta};
+    const LibraryCall call;
     const dnnl_memory_desc_t a = matrix_desc(M, K, ta, ta ? M : K, dnnl_bf16);
     const dnnl_memory_desc_t b = matrix_desc(K, N, tb, tb ? K : N, dnnl_bf16);
     const dnnl_memory_desc_t c = matrix_desc(M, N, false, ldc, dnnl_f32);
@@ -180,14 +210,16 @@ class Bf16Context {
       if (scratch_.size() < m.scratch_bytes) scratch_.resize(m.scratch_bytes);
     }
     dnnl_primitive_desc_destroy(pd);
-    matmuls_.push_back(m);
+    matmuls_.push_back(m);  // within the capacity reserved at construction
     return matmuls_.back();
   }
 
+  static constexpr std::size_t kShapes = 512;
   dnnl_engine_t engine_ = nullptr;
   dnnl_stream_t stream_ = nullptr;
   std::vector<Bf16Matmul> matmuls_;
   AlignedVector<std::uint16_t> a_, b_;
+  AlignedVector<float> c_;  // the padded rows' output
   AlignedVector<unsigned char> scratch_;
 };
 
@@ -216,7 +248,10 @@ void require_precision_supported(Precision precision) {
                 "offers only '" + impl + "', far slower than fp32); use precision fp32");
 }
 
-PrecisionScope::PrecisionScope(Precision precision) : previous_(thread_precision) { thread_precision = precision; }
+PrecisionScope::PrecisionScope(Precision precision, GemmBounds bounds) : previous_(thread_precision) {
+  thread_precision = precision;
+  if (precision == Precision::bf16 && bounds.rows > 0) bf16_context().reserve(bounds);
+}
 PrecisionScope::~PrecisionScope() { thread_precision = previous_; }
 Precision current_precision() { return thread_precision; }
 

@@ -3,7 +3,7 @@
 //
 // float goes to oneDNN: its sgemm in fp32, or, in bf16 precision, its matmul primitive with
 // A and B rounded to bfloat16 and fp32 accumulation and output (AMX or AVX512_BF16 kernels,
-// chosen by oneDNN at run time). Chosen by measurement (docs/performance.md#the-gemm-provider).
+// chosen by oneDNN at run time). Chosen by measurement (docs/performance.md#gemm-provider).
 // double is a plain loop, used by the gradient checks in tests; it ignores the precision.
 #pragma once
 #include <string>
@@ -32,9 +32,16 @@ void require_precision_supported(Precision precision);
 // The precision of the float GEMMs on this thread while the scope lives (fp32 outside any
 // scope). A learner opens one around its update on every thread that runs its kernels, so
 // a bf16 learner and an fp32 evaluation can share threads.
+//
+// `bounds` (the most rows and the widest matrix side any GEMM of the scope will have) sizes the
+// thread's bf16 buffers on entry, so that no later GEMM grows them: a learner's update then
+// allocates nothing whichever thread runs which task.
+struct GemmBounds {
+  int rows = 0, width = 0;
+};
 class PrecisionScope {
  public:
-  explicit PrecisionScope(Precision precision);
+  explicit PrecisionScope(Precision precision, GemmBounds bounds = {});
   ~PrecisionScope();
   PrecisionScope(const PrecisionScope&) = delete;
   PrecisionScope& operator=(const PrecisionScope&) = delete;
