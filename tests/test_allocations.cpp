@@ -6,6 +6,7 @@
 // (docs/performance.md#allocations).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
@@ -132,7 +133,12 @@ TEST_P(Allocations, NoneInAnUpdateAfterTheFirst) {
 
 INSTANTIATE_TEST_SUITE_P(EveryLearner, Allocations,
                          ::testing::Combine(::testing::Values("edac", "sac-n", "cql", "bc"),
-                                            ::testing::Values("fp32", "bf16")));
+                                            ::testing::Values("fp32", "bf16")),
+                         [](const ::testing::TestParamInfo<Allocations::ParamType>& p) {
+                           std::string name = std::string(std::get<0>(p.param)) + "_" + std::get<1>(p.param);
+                           std::replace(name.begin(), name.end(), '-', '_');
+                           return name;
+                         });
 
 }  // namespace
 }  // namespace edac

@@ -133,7 +133,11 @@ TEST_P(BanditLearning, RecoversOptimumAndStaysPessimisticOutOfDistribution) {
 
 INSTANTIATE_TEST_SUITE_P(SacNAndEdac, BanditLearning,
                          ::testing::Values(std::make_tuple(10, 0.0, "fp32"), std::make_tuple(10, 1.0, "fp32"),
-                                           std::make_tuple(10, 0.0, "bf16"), std::make_tuple(10, 1.0, "bf16")));
+                                           std::make_tuple(10, 0.0, "bf16"), std::make_tuple(10, 1.0, "bf16")),
+                         [](const ::testing::TestParamInfo<BanditLearning::ParamType>& p) {
+                           return std::string(std::get<1>(p.param) > 0 ? "edac" : "sac_n") + "_" +
+                                  std::get<2>(p.param);
+                         });
 
 TEST(BanditLearning, WithBootstrappingASingleCriticOverestimatesWhereEnsemblesDoNot) {
   // The same bandit, repeated (no terminals, γ = 0.9): the actor's actions at s' enter the

@@ -97,6 +97,13 @@ LearnerEntry bc_entry() {
     return network_bytes(1, mlp_parameter_count(context.obs_dim, width, c.num_hidden_layers, 2.0 * context.act_dim),
                          c.batch_size, c.num_hidden_layers, width);
   };
+  // log π(a|s) forward and backward (delta chain and weight gradients), and the deterministic
+  // forward of the diagnostic.
+  e.update_flops = [](const LearnerSettings& c, const LearnerContext& context) {
+    const double B = c.batch_size, h = c.hidden_dim;
+    const double Ma = mlp_macs_per_row(context.obs_dim, h, c.num_hidden_layers, 2.0 * context.act_dim);
+    return 2 * (B * Ma + B * (Ma - context.obs_dim * h) + B * Ma + B * Ma);
+  };
   return e;
 }
 

@@ -378,6 +378,19 @@ LearnerEntry cql_entry() {
     return network_bytes(1, actor, B, c.num_hidden_layers, width) +
            network_bytes(2, critic, B * (1 + 3.0 * c.cql_n_actions), c.q_n_hidden_layers, width);
   };
+  // Two critics; the penalty's 3n sampled actions per state go through both in one pass:
+  // forwards 2·(2B + B(1 + 3n))·M_c, backward 2·B(1 + 3n)·(chain + M_c), the actor loss B rows
+  // through the smaller critic, and the actor's forwards at s, s' and its backward.
+  e.update_flops = [](const LearnerSettings& c, const LearnerContext& context) {
+    const double B = c.batch_size, A = context.act_dim, h = c.hidden_dim, in = context.obs_dim + context.act_dim;
+    const double rows = B * (1 + 3.0 * c.cql_n_actions);
+    const double Mc = mlp_macs_per_row(in, h, c.q_n_hidden_layers, 1);
+    const double Ma = mlp_macs_per_row(context.obs_dim, h, c.num_hidden_layers, 2 * A);
+    const double chain = Mc - in * h - h;
+    const double macs = 2 * (2 * B + rows) * Mc + 2 * rows * (chain + Mc) + B * (chain + A * h) + 2 * B * Ma +
+                        B * (Ma - context.obs_dim * h) + B * Ma;
+    return 2 * macs;
+  };
   return e;
 }
 

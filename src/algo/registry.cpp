@@ -51,6 +51,10 @@ void register_learner(LearnerEntry entry) {
   r.entries.push_back(std::move(entry));
 }
 
+double mlp_macs_per_row(double in, double width, double layers, double out) {
+  return in * width + (layers - 1) * width * width + width * out;
+}
+
 double mlp_parameter_count(double in, double width, double layers, double out) {
   return (in + 1) * width + (layers - 1) * (width + 1) * width + (width + 1) * out;
 }

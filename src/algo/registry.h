@@ -37,6 +37,10 @@ struct LearnerEntry {
   std::function<std::unique_ptr<Learner>(const LearnerSettings&, const LearnerContext&, ThreadPool&)> make;
   // Bytes the learner will hold, from measured factors (see each learner's estimate).
   std::function<double(const LearnerSettings&, const LearnerContext&)> estimated_bytes;
+  // The model FLOP count of one update: 2 × the multiply-adds of every dense-layer pass it makes,
+  // elementwise work not counted (`edac bench update`'s GFLOP/s; each learner's model is beside
+  // its entry).
+  std::function<double(const LearnerSettings&, const LearnerContext&)> update_flops;
 };
 
 // Throws edac::Error naming the registered learners (and the nearest name) for an unknown one.
@@ -50,6 +54,9 @@ LearnerEntry edac_entry();
 LearnerEntry sac_n_entry();
 LearnerEntry cql_entry();
 LearnerEntry bc_entry();
+
+// Multiply-adds per row of an MLP in → `layers` × width → out (the FLOP models).
+double mlp_macs_per_row(double in, double width, double layers, double out);
 
 // The memory model the built-in learners share: about six copies of the parameters (weights,
 // targets, gradients, two Adam moments, scratch) and three activation buffers per member and

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "algo/registry.h"
+#include "algo/reduction.h"
 #include "algo/sac_n.h"
 
 namespace edac::algo {
@@ -79,6 +80,31 @@ double sac_n_bytes(const LearnerSettings& c, const LearnerContext& context) {
   return network_bytes(1, actor, B, layers, width) + network_bytes(c.num_critics, critic, B, layers, width);
 }
 
+// The model FLOP count of one update (registry.h), with M_c, M_a the multiply-adds per row of
+// one critic member and of the actor, h the hidden width, L the hidden layers:
+//   critic ensemble forwards: target (s', a'), (s, a), (s, ã)        3·N·B·M_c
+//   TD backward at (s, a): delta chain + ∂Q/∂a + weight gradients    N·B·(M_c − in·h − h) + N·B·A·h + N·B·M_c
+//   EDAC tangent forward from [0; r] (eta > 0)                       N·B·(A·h + (L − 1)·h²)
+//   actor-loss backward through the members the reduction weights    R·(M_c − in·h − h + A·h),
+//                                                                    R = B for min, B or 2B for median, N·B otherwise
+//   actor: forwards at s and s', backward at s                       2·B·M_a + B·(M_a − obs·h) + B·M_a
+double sac_n_update_flops(const LearnerSettings& c, const LearnerContext& context) {
+  const double N = c.num_critics, B = c.batch_size, A = context.act_dim, h = c.hidden_dim, L = c.num_hidden_layers;
+  const double in = context.obs_dim + context.act_dim;
+  const double Mc = mlp_macs_per_row(in, h, L, 1), Ma = mlp_macs_per_row(context.obs_dim, h, L, 2 * A);
+  const double chain = Mc - in * h - h;  // the delta chain below the output layer
+  const Reduction r = parse_reduction(c.reduction);
+  double R = N * B;
+  if (r.kind == Reduction::Kind::min) R = B;
+  if (r.kind == Reduction::Kind::median) R = c.num_critics % 2 == 1 ? B : 2 * B;
+  double macs = 3 * N * B * Mc;
+  macs += N * B * chain + N * B * A * h + N * B * Mc;
+  if (c.eta.value_or(0) > 0) macs += N * B * (A * h + (L - 1) * h * h);
+  macs += R * (chain + A * h);
+  macs += 2 * B * Ma + B * (Ma - context.obs_dim * h) + B * Ma;
+  return 2 * macs;
+}
+
 // The two names differ only in eta's default and the check that goes with it.
 LearnerEntry sac_n_family_entry(std::string name, std::string summary, double default_eta,
                                 std::function<std::optional<SettingProblem>(const LearnerSettings&)> validate) {
@@ -92,6 +118,7 @@ LearnerEntry sac_n_family_entry(std::string name, std::string summary, double de
   e.validate = std::move(validate);
   e.make = make_sac_n;
   e.estimated_bytes = sac_n_bytes;
+  e.update_flops = sac_n_update_flops;
   return e;
 }
 

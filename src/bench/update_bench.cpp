@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "algo/reduction.h"
+#include "algo/registry.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "core/thread_pool.h"
@@ -12,65 +13,51 @@
 
 namespace edac::bench {
 
-double update_flops(const algo::SacNConfig& c) {
-  const nn::MlpShape critic([&] {
-    std::vector<int> s{c.obs_dim + c.act_dim};
-    s.insert(s.end(), c.critic_hidden.begin(), c.critic_hidden.end());
-    s.push_back(1);
-    return s;
-  }());
-  const nn::MlpShape actor([&] {
-    std::vector<int> s{c.obs_dim};
-    s.insert(s.end(), c.actor_hidden.begin(), c.actor_hidden.end());
-    s.push_back(2 * c.act_dim);
-    return s;
-  }());
-  const double N = c.num_critics, B = c.batch_size, A = c.act_dim;
-  const double Mc = critic.macs_per_row(), Ma = actor.macs_per_row();
-  const double h1 = critic.width(0), hL = critic.width(critic.num_hidden() - 1);
-  const double chain = Mc - critic.in() * h1 - hL;  // delta chain below the output layer
-  double tangent_hidden = 0;
-  for (int l = 1; l < critic.num_hidden(); ++l) tangent_hidden += double(critic.width(l - 1)) * critic.width(l);
-
-  const algo::Reduction r = algo::parse_reduction(c.reduction);
-  double R = N * B;
-  if (r.kind == algo::Reduction::Kind::min) R = B;
-  if (r.kind == algo::Reduction::Kind::median) R = c.num_critics % 2 == 1 ? B : 2 * B;
-
-  double macs = 3 * N * B * Mc;                          // forwards
-  macs += N * B * chain + N * B * A * h1 + N * B * Mc;   // TD backward
-  if (c.eta > 0) macs += N * B * (A * h1 + tangent_hidden);
-  macs += R * (chain + A * h1);                          // actor loss through the critics
-  macs += 2 * B * Ma + B * (Ma - actor.in() * actor.width(0)) + B * Ma;
-  return 2 * macs;
-}
-
 double peak_rss_mb() {
   rusage usage{};
   getrusage(RUSAGE_SELF, &usage);
   return static_cast<double>(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
 }
 
+namespace {
+
+// The settings `edac train` would give the learner, from the bench's options.
+algo::LearnerSettings bench_settings(const UpdateBenchOptions& o) {
+  algo::LearnerSettings s;
+  s.num_critics = o.num_critics;
+  s.eta = o.eta;
+  s.batch_size = o.batch_size;
+  require(!o.hidden.empty(), "--hidden needs at least one layer");
+  for (int h : o.hidden)
+    require(h == o.hidden.front(), "--hidden: the learners have equal hidden widths (hidden_dim × num_hidden_layers)");
+  s.hidden_dim = o.hidden.front();
+  s.num_hidden_layers = static_cast<int>(o.hidden.size());
+  s.q_n_hidden_layers = s.num_hidden_layers;
+  s.reduction = o.reduction;
+  s.update_order = o.order;
+  s.precision = o.precision;
+  return s;
+}
+
+}  // namespace
+
 UpdateBenchResult run_update_bench(const UpdateBenchOptions& o) {
   require(o.seconds > 0, "--seconds must be > 0");
-  algo::SacNConfig config;
-  config.obs_dim = o.obs_dim;
-  config.act_dim = o.act_dim;
-  config.num_critics = o.num_critics;
-  config.eta = o.eta;
-  config.batch_size = o.batch_size;
-  config.critic_hidden = o.hidden;
-  config.actor_hidden = o.hidden;
-  config.reduction = o.reduction;
-  config.order = algo::parse_update_order(o.order);
-  config.precision = nn::parse_precision(o.precision);
-  config.seed = o.seed;
-  config.validate();
-  nn::require_precision_supported(config.precision);
+  // Without --algorithm, --eta picks as it always has: EDAC for eta > 0, SAC-N for 0.
+  const std::string algorithm = !o.algorithm.empty() ? o.algorithm : o.eta.value_or(1.0) > 0 ? "edac" : "sac-n";
+  const algo::LearnerEntry& entry = algo::find_learner(algorithm);
+  algo::LearnerSettings settings = bench_settings(o);
+  if (entry.resolve_defaults) entry.resolve_defaults(settings);
+  algo::check_learner_settings(settings, "bench update: ");
+  if (entry.validate)
+    if (const auto problem = entry.validate(settings)) throw Error("bench update: " + problem->key + " " + problem->what);
 
   const int threads = o.threads > 0 ? o.threads : available_cores();
   ThreadPool pool(threads, nn::init_kernel_thread);
-  algo::SacN<float> learner(config, pool);
+  const algo::LearnerContext context{o.obs_dim, o.act_dim, o.seed};
+  std::unique_ptr<algo::Learner> learner = entry.make(settings, context, pool);
+
+  const double flops = entry.update_flops ? entry.update_flops(settings, context) : 0.0;
 
   // A random dataset to sample from, so the timing includes batch sampling as in training.
   const int rows = std::max(4 * o.batch_size, 50000);
@@ -104,7 +91,7 @@ UpdateBenchResult run_update_bench(const UpdateBenchOptions& o) {
 
   for (int i = 0; i < 3; ++i) {  // warm-up: first-touch pages, JIT kernels
     sample();
-    learner.update(batch);
+    learner->update(batch);
   }
   using clock = std::chrono::steady_clock;
   const auto start = clock::now();
@@ -112,17 +99,19 @@ UpdateBenchResult run_update_bench(const UpdateBenchOptions& o) {
   double elapsed = 0;
   do {
     sample();
-    learner.update(batch);
+    learner->update(batch);
     ++n;
     elapsed = std::chrono::duration<double>(clock::now() - start).count();
   } while (elapsed < o.seconds || n < 3);
 
   UpdateBenchResult result;
+  result.algorithm = algorithm;
+  result.eta = settings.eta.value_or(0.0);
   result.updates = n;
   result.seconds = elapsed;
   result.updates_per_s = n / elapsed;
   result.ms_per_update = 1000.0 * elapsed / n;
-  result.gflop_per_update = update_flops(config) / 1e9;
+  result.gflop_per_update = flops / 1e9;
   result.gflops_per_s = result.gflop_per_update * result.updates_per_s;
   result.peak_rss_mb = peak_rss_mb();
   result.threads = threads;

@@ -15,6 +15,8 @@ namespace {
 
 struct UpdateArgs {
   bench::UpdateBenchOptions options;
+  double eta = 1.0;
+  CLI::Option* eta_option = nullptr;
   std::string hidden = "256,256,256";
   bool json = false;
 };
@@ -22,20 +24,22 @@ struct UpdateArgs {
 int run_bench_update(const UpdateArgs& a) {
   bench::UpdateBenchOptions o = a.options;
   o.hidden = parse_int_list(a.hidden, "--hidden");
+  if (a.eta_option->count() > 0) o.eta = a.eta;
   const auto r = bench::run_update_bench(o);
   if (a.json) {
     nlohmann::json j{{"updates_per_s", r.updates_per_s}, {"ms_per_update", r.ms_per_update},
                      {"gflop_per_update", r.gflop_per_update}, {"gflops_per_s", r.gflops_per_s},
                      {"peak_rss_mb", r.peak_rss_mb}, {"updates", r.updates}, {"seconds", r.seconds},
-                     {"threads", r.threads}, {"num_critics", o.num_critics}, {"eta", o.eta},
+                     {"threads", r.threads}, {"num_critics", o.num_critics}, {"eta", r.eta},
+                     {"algorithm", r.algorithm},
                      {"batch_size", o.batch_size}, {"hidden", o.hidden}, {"obs_dim", o.obs_dim},
                      {"act_dim", o.act_dim}, {"reduction", o.reduction}, {"order", o.order},
                      {"precision", o.precision}};
     std::cout << j.dump() << "\n";
   } else {
-    std::printf("%s N=%d eta=%g batch=%d hidden=%s obs=%d act=%d threads=%d precision=%s\n",
-                o.eta > 0 ? "EDAC" : "SAC-N", o.num_critics, o.eta, o.batch_size, a.hidden.c_str(), o.obs_dim, o.act_dim,
-                r.threads, o.precision.c_str());
+    std::printf("%s N=%d eta=%g batch=%d hidden=%s obs=%d act=%d threads=%d precision=%s\n", r.algorithm.c_str(),
+                o.num_critics, r.eta, o.batch_size, a.hidden.c_str(), o.obs_dim, o.act_dim, r.threads,
+                o.precision.c_str());
     std::printf("  %.2f updates/s  (%.2f ms/update, %lld updates in %.1f s)\n", r.updates_per_s, r.ms_per_update,
                 r.updates, r.seconds);
     std::printf("  %.1f GFLOP/s achieved  (%.3f GFLOP/update, model count)\n", r.gflops_per_s, r.gflop_per_update);
@@ -97,9 +101,10 @@ int run_bench_data(const DataArgs& a) {
 void add_bench_update(CLI::App& bench, Commands& out) {
   auto a = std::make_shared<UpdateArgs>();
   bench::UpdateBenchOptions& o = a->options;
-  CLI::App* cmd = bench.add_subcommand("update", "Time full SAC-N / EDAC updates on random data");
+  CLI::App* cmd = bench.add_subcommand("update", "Time full learner updates (EDAC, SAC-N, CQL, BC) on random data");
   cmd->add_option("--num-critics", o.num_critics, "Ensemble size N")->capture_default_str()->check(CLI::Range(1, 10000));
-  cmd->add_option("--eta", o.eta, "EDAC diversity weight (0 = SAC-N)")->capture_default_str()->check(non_negative());
+  cmd->add_option("--algorithm", o.algorithm, "Learner: edac, sac-n, cql or bc (default: edac, or sac-n with --eta 0)");
+  a->eta_option = cmd->add_option("--eta", a->eta, "EDAC diversity weight (0 = SAC-N)")->capture_default_str()->check(non_negative());
   cmd->add_option("--batch", o.batch_size, "Batch size")->capture_default_str()->check(CLI::Range(1, 1 << 20));
   cmd->add_option("--hidden", a->hidden, "Hidden layer sizes of critics and actor, comma-separated")->capture_default_str();
   cmd->add_option("--obs-dim", o.obs_dim, "Observation dimension")->capture_default_str()->check(positive());
@@ -113,10 +118,11 @@ void add_bench_update(CLI::App& bench, Commands& out) {
       ->check(CLI::IsMember({"fp32", "bf16"}));
   cmd->add_flag("--json", a->json, "Print one JSON object");
   cmd->footer(
-      "GFLOP/s uses the model FLOP count of one update: 2 x the multiply-adds of every dense-layer pass\n"
-      "(3 critic-ensemble forwards, the TD backward with dQ/da, the EDAC tangent forward when eta > 0,\n"
-      "the actor-loss backward through the members the reduction weights, actor forwards at s and s'\n"
-      "and its backward). See src/bench/update_bench.h.");
+      "GFLOP/s uses the learner's model FLOP count of one update: 2 x the multiply-adds of every\n"
+      "dense-layer pass it makes (for SAC-N/EDAC: 3 critic-ensemble forwards, the TD backward with dQ/da,\n"
+      "the EDAC tangent forward when eta > 0, the actor-loss backward through the members the reduction\n"
+      "weights, the actor's forwards and backward). Each model is beside its learner's registry entry\n"
+      "(src/algo/sac_n_learner.cpp, cql.cpp, bc.cpp).");
   out.push_back({cmd, [a] { return run_bench_update(*a); }});
 }
 
