@@ -262,3 +262,9 @@ endforeach()
 # edac collect train stopped at random moments and resumed, or extended: the same bytes.
 add_test(NAME collect_resume COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/collect_resume_test.py
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/collect_resume)
+
+# The Python module `edac` (python/, docs/python.md): built when pybind11 and NumPy are found.
+option(EDAC_PYTHON "Build the Python module edac (pybind11-dev, python3-dev, python3-numpy)" ON)
+if(EDAC_PYTHON)
+  add_subdirectory(python)
+endif()

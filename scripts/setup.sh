@@ -41,6 +41,7 @@ packages=(
   libhdf5-dev            # D4RL's file format
   python3-h5py           # tests check that h5py reads our files
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
+  pybind11-dev python3-dev python3-numpy python3-pytest   # the Python module edac and its tests
 )
 [ "$with_torch" = 1 ] && packages+=(python3-torch python3-numpy libopenblas0-pthread)
 

@@ -323,6 +323,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
     if (new_best) write_checkpoint("best.safetensors");
     if (s.epoch % c.checkpoint_every == 0 || s.epoch == c.num_epochs) checkpoint();
     if (evaluate || s.epoch == c.num_epochs) write_summary(run_dir, c, s, updates, s.epoch == c.num_epochs ? "finished" : "running", data.path);
+    if (hooks.epoch_done) hooks.epoch_done(row.dump());
     epoch_start = std::chrono::steady_clock::now();
     epoch_start_updates = updates;
   }

@@ -36,6 +36,9 @@ struct TrainResult {
 struct TrainHooks {
   std::function<bool()> stop_requested;  // polled after every update (SIGINT/SIGTERM)
   std::function<void(const std::string&)> message;  // a line for the user (stderr)
+  // After each epoch, once its row is in metrics.jsonl and its checkpoints are written: that
+  // row as JSON text (the Python module's per-epoch callback).
+  std::function<void(const std::string&)> epoch_done;
 };
 
 // A new run. Refuses an existing run directory unless `overwrite`.

@@ -1,0 +1,70 @@
+#!/usr/bin/python3
+"""env.step from Python against the C++ step, and make_vec's scaling (a benchmark, not a test).
+
+    PYTHONPATH=build/python bench/python_env.py [--edac build/edac] [--env hopper] [--steps 20000]
+
+Prints steps/s of `edac bench env` (Environment::step in C++, one env) and of edac.Env.step
+from Python on the same kind of actions, the overhead per step in µs, then make_vec with 1, 2
+and 4 envs (steps/s in total, and the speed-up over one env). The machine's other load shows
+in every number: run it on a quiet machine, and more than once."""
+import argparse
+import json
+import os
+import subprocess
+import time
+
+import numpy as np
+
+import edac
+
+
+def python_steps_per_s(name, steps, seed=0):
+    env = edac.make(name)
+    actions = np.random.default_rng(seed).uniform(-1, 1, (steps,) + env.action_space.shape)
+    env.reset(seed=seed)
+    start = time.perf_counter()
+    for action in actions:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def vector_steps_per_s(name, num_envs, steps, seed=0):
+    vec = edac.make_vec(name, num_envs)
+    rounds = max(1, steps // num_envs)
+    actions = np.random.default_rng(seed).uniform(-1, 1, (rounds, num_envs) + vec.single_action_space.shape)
+    vec.reset(seed=seed)
+    start = time.perf_counter()
+    for a in actions:
+        vec.step(a)
+    return rounds * num_envs / (time.perf_counter() - start)
+
+
+def main():
+    here = os.path.dirname(os.path.abspath(__file__))
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--edac", default=os.path.join(here, "..", "build", "edac"))
+    parser.add_argument("--env", default="hopper")
+    parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--repeats", type=int, default=3, help="best of this many measurements")
+    parser.add_argument("--vec", default="1,2,4", help="make_vec sizes")
+    args = parser.parse_args()
+
+    cpp = max(json.loads(subprocess.run([args.edac, "bench", "env", args.env, "--steps", str(args.steps), "--envs", "1",
+                                         "--json"], check=True, capture_output=True, text=True).stdout)["env_steps_per_s"]
+              for _ in range(args.repeats))
+    py = max(python_steps_per_s(args.env, args.steps) for _ in range(args.repeats))
+    print(f"{args.env}, {args.steps} steps, best of {args.repeats}")
+    print(f"  C++ Environment::step   {cpp:10.0f} steps/s  ({1e6 / cpp:6.2f} µs/step)")
+    print(f"  Python edac.Env.step    {py:10.0f} steps/s  ({1e6 / py:6.2f} µs/step)")
+    print(f"  overhead from Python    {1e6 / py - 1e6 / cpp:6.2f} µs/step")
+    base = None
+    for n in [int(x) for x in args.vec.split(",")]:
+        rate = max(vector_steps_per_s(args.env, n, args.steps) for _ in range(args.repeats))
+        base = base or rate
+        print(f"  make_vec({n})             {rate:10.0f} steps/s in total  ({rate / base:4.2f}x one env)")
+
+
+if __name__ == "__main__":
+    main()

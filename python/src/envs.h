@@ -1,0 +1,35 @@
+// The environments from Python with the Gymnasium API (edac.Env, edac.make), over
+// env::make_env and env::Environment: the engine's own stepping, nothing re-implemented.
+#pragma once
+#include <pybind11/pybind11.h>
+
+#include <cstdint>
+#include <optional>
+
+#include "env/environment.h"
+
+namespace edac::python {
+
+// The seeds of an env's episodes, as `edac env run --seed S` draws them: reset(seed=S) starts
+// episode 0 of S (env::episode_seed(S, 0)), each later reset() the next episode of S; an env
+// never given a seed uses S = 0.
+class EpisodeSeeds {
+ public:
+  // Starts again from `seed` when given; returns the seed of the episode that starts.
+  std::uint64_t next(std::optional<std::uint64_t> seed);
+
+ private:
+  std::uint64_t base_ = 0;
+  int next_episode_ = 0;
+};
+
+// A Python seed (a non-negative int below 2^64, or None); anything else is refused by name.
+std::optional<std::uint64_t> seed_argument(pybind11::handle seed);
+
+// The spec as a dict of its constants (id, dimensions, limits, timestep, reference scores).
+pybind11::dict spec_dict(const env::EnvSpec& spec);
+
+void bind_envs(pybind11::module_& m);
+void bind_vector_env(pybind11::module_& m);
+
+}  // namespace edac::python

@@ -1,0 +1,69 @@
+"""The Python env gives bit-identical trajectories to the C++ env (python/tests/env_trajectory.cpp
+steps env::Environment directly) for the same seed and actions; make_vec's copies equal single envs."""
+import subprocess
+
+import numpy as np
+import pytest
+
+import edac
+from conftest import ENV_TRAJECTORY
+
+
+def python_trajectory(name, seed, actions):
+    env = edac.make(name)
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for action in actions:
+        obs, reward, terminated, truncated, _ = env.step(action)
+        out += [obs, [reward, float(terminated), float(truncated)]]
+        if terminated or truncated:
+            break
+    return np.concatenate(out)
+
+
+@pytest.mark.parametrize("name,act_dim", [("halfcheetah", 6), ("hopper", 3), ("walker2d", 6)])
+def test_bit_identical_to_the_cpp_env(tmp_path, name, act_dim):
+    seed = 1234567
+    # Actions beyond [-1, 1] too: both sides clip them the same way.
+    actions = np.random.default_rng(7).uniform(-1.3, 1.3, (300, act_dim))
+    actions.tofile(tmp_path / "actions.f64")
+    subprocess.run([ENV_TRAJECTORY, name, str(seed), tmp_path / "actions.f64", tmp_path / "cpp.f64"], check=True)
+    cpp = np.fromfile(tmp_path / "cpp.f64", dtype=np.float64)
+    py = python_trajectory(name, seed, actions)
+    assert cpp.shape == py.shape
+    assert np.array_equal(cpp, py)  # bit for bit (np.array_equal compares exactly)
+
+
+def test_float32_actions_widen_exactly():
+    actions = np.random.default_rng(1).uniform(-1, 1, (40, 3)).astype(np.float32)
+    assert np.array_equal(python_trajectory("hopper", 5, actions), python_trajectory("hopper", 5, actions.astype(np.float64)))
+
+
+def test_make_vec_copies_equal_single_envs():
+    n, steps = 3, 1200  # past the first time limits: autoreset included
+    vec = edac.make_vec("hopper", n)
+    assert vec.num_envs == n and vec.single_action_space.shape == (3,) and vec.action_space.shape == (n, 3)
+    obs, _ = vec.reset(seed=10)
+    singles = [edac.make("hopper") for _ in range(n)]
+    single_obs = [env.reset(seed=10 + i)[0] for i, env in enumerate(singles)]
+    assert np.array_equal(obs, np.stack(single_obs))
+    rng = np.random.default_rng(0)
+    ends = 0
+    for _ in range(steps):
+        actions = rng.uniform(-1, 1, (n, 3))
+        obs, rewards, terminated, truncated, info = vec.step(actions)
+        assert obs.shape == (n, 11) and rewards.shape == (n,) and terminated.dtype == np.bool_
+        for i, env in enumerate(singles):
+            o, r, term, trunc, _ = env.step(actions[i])
+            assert r == rewards[i] and term == terminated[i] and trunc == truncated[i]
+            if term or trunc:
+                ends += 1
+                assert info["_final_observation"][i] and np.array_equal(info["final_observation"][i], o)
+                o, _ = env.reset()  # the next episode of the same seed, as the vector env's copy
+            assert np.array_equal(obs[i], o)
+    assert ends > n
+
+
+def test_make_vec_unseeded_copies_differ():
+    obs, _ = edac.make_vec("walker2d", 2).reset()
+    assert not np.array_equal(obs[0], obs[1])
