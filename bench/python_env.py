@@ -3,10 +3,11 @@
 
     PYTHONPATH=build/python bench/python_env.py [--edac build/edac] [--env hopper] [--steps 20000]
 
-Prints steps/s of `edac bench env` (Environment::step in C++, one env) and of edac.Env.step
-from Python on the same kind of actions, the overhead per step in µs, then make_vec with 1, 2
-and 4 envs (steps/s in total, and the speed-up over one env). The machine's other load shows
-in every number: run it on a quiet machine, and more than once."""
+Prints the CPU time per step of Environment::step in C++ (the same steps in one call) and of
+edac.Env.step from Python, their difference (the overhead of a step from Python), `edac bench
+env`'s wall-clock rate for reference, then make_vec with 1, 2 and 4 envs (steps/s of wall time
+in total, and the speed-up over one env). make_vec's scaling needs idle cores: on a busy
+machine it measures the other load."""
 import argparse
 import json
 import os
@@ -18,16 +19,23 @@ import numpy as np
 import edac
 
 
-def python_steps_per_s(name, steps, seed=0):
+def step_times(name, steps, seed=0):
+    """CPU seconds per step of the same steps stepped from Python and in C++ (one call), on this
+    thread: time.thread_time leaves out the time other processes take the core."""
     env = edac.make(name)
     actions = np.random.default_rng(seed).uniform(-1, 1, (steps,) + env.action_space.shape)
     env.reset(seed=seed)
-    start = time.perf_counter()
+    start = time.thread_time()
     for action in actions:
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             env.reset()
-    return steps / (time.perf_counter() - start)
+    python = (time.thread_time() - start) / steps
+    env.reset(seed=seed)
+    start = time.thread_time()
+    env._bench_steps(actions)
+    cpp = (time.thread_time() - start) / steps
+    return python, cpp
 
 
 def vector_steps_per_s(name, num_envs, steps, seed=0):
@@ -47,18 +55,19 @@ def main():
     parser.add_argument("--edac", default=os.path.join(here, "..", "build", "edac"))
     parser.add_argument("--env", default="hopper")
     parser.add_argument("--steps", type=int, default=20000)
-    parser.add_argument("--repeats", type=int, default=3, help="best of this many measurements")
+    parser.add_argument("--repeats", type=int, default=5, help="best of this many measurements")
     parser.add_argument("--vec", default="1,2,4", help="make_vec sizes")
     args = parser.parse_args()
 
-    cpp = max(json.loads(subprocess.run([args.edac, "bench", "env", args.env, "--steps", str(args.steps), "--envs", "1",
-                                         "--json"], check=True, capture_output=True, text=True).stdout)["env_steps_per_s"]
-              for _ in range(args.repeats))
-    py = max(python_steps_per_s(args.env, args.steps) for _ in range(args.repeats))
-    print(f"{args.env}, {args.steps} steps, best of {args.repeats}")
-    print(f"  C++ Environment::step   {cpp:10.0f} steps/s  ({1e6 / cpp:6.2f} µs/step)")
-    print(f"  Python edac.Env.step    {py:10.0f} steps/s  ({1e6 / py:6.2f} µs/step)")
-    print(f"  overhead from Python    {1e6 / py - 1e6 / cpp:6.2f} µs/step")
+    cpp_command = json.loads(subprocess.run([args.edac, "bench", "env", args.env, "--steps", str(args.steps), "--envs",
+                                             "1", "--json"], check=True, capture_output=True, text=True).stdout)
+    times = [step_times(args.env, args.steps, seed) for seed in range(args.repeats)]
+    py, cpp = min(t[0] for t in times), min(t[1] for t in times)
+    print(f"{args.env}, {args.steps} steps, best of {args.repeats} (CPU time of this thread)")
+    print(f"  C++ Environment::step   {1 / cpp:10.0f} steps/s  ({1e6 * cpp:6.2f} µs/step)"
+          f"  [edac bench env, wall time: {cpp_command['env_steps_per_s']:.0f} steps/s]")
+    print(f"  Python edac.Env.step    {1 / py:10.0f} steps/s  ({1e6 * py:6.2f} µs/step)")
+    print(f"  overhead from Python    {1e6 * (py - cpp):6.2f} µs/step")
     base = None
     for n in [int(x) for x in args.vec.split(",")]:
         rate = max(vector_steps_per_s(args.env, n, args.steps) for _ in range(args.repeats))

@@ -134,6 +134,16 @@ class PyEnv {
     env_->set_state({std::vector<double>(p.data, p.data + s.nq), std::vector<double>(v.data, v.data + s.nv)});
   }
 
+  // The C++ baseline of bench/python_env.py: every row of `actions` stepped here in one call
+  // (resets at episode ends), so the benchmark times the same steps without Python around them.
+  void bench_steps(py::handle actions) {
+    const env::EnvSpec& s = env_->spec();
+    const CheckedArray<double> a = double_input(actions, "actions", {-1, s.act_dim}, true);
+    for (py::ssize_t t = 0; t < a.rows(); ++t)
+      if (env_->step({a.data + t * s.act_dim, static_cast<std::size_t>(s.act_dim)}).done())
+        env_->reset(seeds_.next(std::nullopt));
+  }
+
   py::array_t<double> observation() const { return copy_array(env_->observation()); }
   double normalized_score(double episode_return) const { return env::normalized_score(env_->spec(), episode_return); }
   const env::EnvSpec& spec() const { return env_->spec(); }
@@ -160,6 +170,7 @@ void bind_envs(py::module_& m) {
       .def("set_state", &PyEnv::set_state, py::arg("qpos"), py::arg("qvel"),
            "Sets qpos and qvel (then mj_forward), as gym's set_state")
       .def("_observation", &PyEnv::observation)
+      .def("_bench_steps", &PyEnv::bench_steps, py::arg("actions"))
       .def("normalized_score", &PyEnv::normalized_score, py::arg("episode_return"),
            "D4RL's normalised score, 100 · (R − random) / (expert − random)")
       .def_property_readonly("_spec", [](const PyEnv& e) { return spec_dict(e.spec()); })

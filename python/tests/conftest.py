@@ -55,8 +55,8 @@ def minari_dir(work):
 
 
 @pytest.fixture(scope="session")
-def expert_dataset(work):
-    """A halfcheetah-expert dataset from the shipped expert policy: 5 episodes."""
-    path = work / "halfcheetah_expert-v2.hdf5"
-    run_edac("collect", "dataset", "halfcheetah", "expert", "--size", 5000, "--seed", 3, "--out", path, "--envs", 2)
+def medium_dataset(work):
+    """A halfcheetah-medium dataset of 5 episodes from the shipped medium policy (normalised score about 35)."""
+    path = work / "halfcheetah_medium-v2.hdf5"
+    run_edac("collect", "dataset", "halfcheetah", "medium", "--size", 5000, "--seed", 3, "--out", path, "--envs", 2)
     return path
