@@ -10,6 +10,7 @@
 #include <string>
 
 #include "arrays.h"
+#include "bindings.h"
 #include "data/dataset.h"
 #include "data/transitions.h"
 #include "env/environment.h"

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "arrays.h"
+#include "bindings.h"
 #include "core/error.h"
 #include "env/rollout.h"
 

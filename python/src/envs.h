@@ -29,7 +29,4 @@ std::optional<std::uint64_t> seed_argument(pybind11::handle seed);
 // The spec as a dict of its constants (id, dimensions, limits, timestep, reference scores).
 pybind11::dict spec_dict(const env::EnvSpec& spec);
 
-void bind_envs(pybind11::module_& m);
-void bind_vector_env(pybind11::module_& m);
-
 }  // namespace edac::python

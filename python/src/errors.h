@@ -30,6 +30,4 @@ auto reading(const std::string& path, F&& f) -> decltype(f()) {
   }
 }
 
-void bind_errors(pybind11::module_& m);
-
 }  // namespace edac::python

@@ -1,14 +1,7 @@
 // The extension edac._edac; the package edac (python/edac/__init__.py) re-exports it.
 #include <pybind11/pybind11.h>
 
-#include "envs.h"
-#include "errors.h"
-
-namespace edac::python {
-void bind_datasets(pybind11::module_& m);
-void bind_policies(pybind11::module_& m);
-void bind_training(pybind11::module_& m);
-}  // namespace edac::python
+#include "bindings.h"
 
 PYBIND11_MODULE(_edac, m) {
   m.doc() = "edac's engine from Python: environments, datasets, policies and training (docs/python.md)";

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "arrays.h"
+#include "bindings.h"
 #include "errors.h"
 #include "kernel_threads.h"
 #include "nn/actor.h"

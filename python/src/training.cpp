@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "bindings.h"
 #include "errors.h"
 #include "kernel_threads.h"
 #include "train/resolve.h"

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "arrays.h"
+#include "bindings.h"
 #include "core/error.h"
 #include "core/thread_pool.h"
 #include "envs.h"
