@@ -5,6 +5,7 @@
 // and stops the run as SIGINT does in the CLI, and is raised once the checkpoint is written.
 #include <pybind11/stl.h>
 
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -48,9 +49,16 @@ py::dict train_from_python(const std::string& preset, const std::string& config_
   std::unique_ptr<py::error_already_set> pending;
   bool stop = false;
   train::TrainHooks hooks;
+  // Polled after every update; Python's signal flags are read every 20 ms, so that the loop
+  // does not wait for the GIL on each update while other Python threads hold it.
+  auto last_signal_check = std::chrono::steady_clock::now();
   hooks.stop_requested = [&] {
-    py::gil_scoped_acquire gil;
-    if (!pending && PyErr_CheckSignals() != 0) pending = std::make_unique<py::error_already_set>();
+    const auto now = std::chrono::steady_clock::now();
+    if (!pending && now - last_signal_check >= std::chrono::milliseconds(20)) {
+      last_signal_check = now;
+      py::gil_scoped_acquire gil;
+      if (PyErr_CheckSignals() != 0) pending = std::make_unique<py::error_already_set>();
+    }
     return stop || pending != nullptr;
   };
   hooks.message = [](const std::string& line) {

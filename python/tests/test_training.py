@@ -6,6 +6,7 @@ import os
 import signal
 import sys
 import threading
+import time
 
 import pytest
 
@@ -122,3 +123,31 @@ def test_config_errors_and_sources(work, config, tmp_path):
     assert "num_epochs: 7" in yaml_text and "eta:" in yaml_text
     assert not (tmp_path / "x").exists()
     assert "edac/hopper-medium" in edac.preset_names()
+
+
+def test_the_gil_is_released_while_training(work, config):
+    """A Python thread keeps running while the engine trains: in most 20 ms windows of the run it
+    ticks (holding the GIL, the engine would stop it for the whole run)."""
+    ticks = []
+    running = threading.Event()
+    running.set()
+
+    def count():
+        n = 0
+        while running.is_set():
+            n += 1
+            if n % 200 == 0:
+                ticks.append(time.monotonic())
+
+    thread = threading.Thread(target=count)
+    thread.start()
+    try:
+        start = time.monotonic()
+        edac.train({**config, "num_epochs": 2, "num_updates_on_epoch": 300}, run_dir=str(work / "gil"), overwrite=True)
+        end = time.monotonic()
+    finally:
+        running.clear()
+        thread.join()
+    windows = int((end - start) / 0.02)
+    ticked = {int((t - start) / 0.02) for t in ticks if start <= t < start + windows * 0.02}
+    assert windows >= 5 and len(ticked) > 0.5 * windows, (len(ticked), windows)
