@@ -25,8 +25,8 @@ from .spaces import Box
 from .training import train
 
 __all__ = [
-    "Box", "Env", "EnvSpec", "Error", "Policy", "VectorEnv", "env_names", "env_spec", "load_dataset", "make",
-    "make_vec", "normalized_score", "preset_names", "resolve_dataset", "resolve_env_name", "train",
-    "validate_dataset",
+    "Box", "Env", "EnvSpec", "Error", "Policy", "VectorEnv", "__version__", "compat", "env_names", "env_spec",
+    "load_dataset", "make", "make_vec", "normalized_score", "preset_names", "resolve_dataset", "resolve_env_name",
+    "train", "validate_dataset",
 ]
 from . import compat  # noqa: E402  (edac.compat.gym, edac.compat.d4rl, edac.compat.corl)

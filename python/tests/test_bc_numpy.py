@@ -4,7 +4,6 @@ dataset's own normalised score. Data (compat.gym's get_dataset, compat.d4rl's
 qlearning_dataset), env and normalised score work together as in a D4RL script."""
 import numpy as np
 
-import edac
 import edac.compat.d4rl as d4rl
 import edac.compat.gym as gym
 

@@ -5,4 +5,4 @@
 
 edac.compat.corl converts a CORL (PyTorch) actor to and from an edac actor file's arrays.
 """
-from . import corl, d4rl, gym  # noqa: E402,F401
+from . import corl, d4rl, gym  # noqa: E402,F401  (edac.compat.gym etc. after `import edac`)
