@@ -151,6 +151,7 @@ add_library(edac_engine STATIC
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp
+  src/bench/gemm_bench.cpp
 )
 target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(edac_engine SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The same SAC-N / EDAC update as `edac bench update`, in PyTorch, for a side-by-side timing.
+"""The same SAC-N / EDAC or CQL update as `edac bench update`, in PyTorch, for a side-by-side timing.
 
 Written for this comparison (not copied from any project): ensemble critics as batched
 matmuls over [N, in, out] weights, a tanh-Gaussian actor with separate heads, the official
@@ -8,8 +8,13 @@ Polyak), and the EDAC term through autograd's double backward (create_graph=True
 dataset actions. To give PyTorch its best case, the TD loss and the diversity term share one
 critic forward (the official code runs two).
 
+CQL (--algorithm cql) is CORL's MuJoCo CQL: two critics (batched, PyTorch's best case), 10
+sampled actions per state from each of uniform, pi(s) and pi(s'), importance-sampled logsumexp
+at temperature 1, weight 10, no Lagrange multiplier, learning rates 3e-4 (critics) and 3e-5
+(actor, alpha), steps alpha -> actor -> critics -> Polyak.
+
 Needs Debian's python3-torch (optional; never used by the tests or CI).
-Usage: torch_update.py --num-critics 10 --eta 1 --batch 256 [--hidden 256,256,256]
+Usage: torch_update.py [--algorithm edac|cql] --num-critics 10 --eta 1 --batch 256 [--hidden 256,256,256]
                        [--obs-dim 17 --act-dim 6] [--threads 2] [--seconds 10] [--json]
 """
 import argparse
@@ -77,8 +82,69 @@ class Actor(nn.Module):
         return t, log_prob
 
 
+def cql_update_function(a, hidden):
+    """One CQL update of CORL's MuJoCo settings, on random data of the bench's shapes."""
+    B, A, n = a.batch, a.act_dim, 10
+    actor = Actor(a.obs_dim, A, hidden)
+    critics = Critics(2, a.obs_dim, A, hidden)
+    targets = Critics(2, a.obs_dim, A, hidden)
+    targets.load_state_dict(critics.state_dict())
+    for q in targets.parameters():
+        q.requires_grad_(False)
+    log_alpha = torch.zeros((), requires_grad=True)
+    actor_opt = torch.optim.Adam(actor.parameters(), lr=3e-5)
+    critic_opt = torch.optim.Adam(critics.parameters(), lr=3e-4)
+    alpha_opt = torch.optim.Adam([log_alpha], lr=3e-5)
+    gamma, tau, target_entropy, weight, temp = 0.99, 5e-3, -float(A), 10.0, 1.0
+    rows = max(4 * B, 50000)
+    data = {"obs": torch.rand(rows, a.obs_dim) * 2 - 1, "act": torch.rand(rows, A) * 2 - 1,
+            "rew": torch.rand(rows) * 2 - 1, "next": torch.rand(rows, a.obs_dim) * 2 - 1,
+            "done": (torch.arange(rows) % 100 == 0).float()}
+    uniform_log_density = A * math.log(0.5)
+
+    def update():
+        idx = torch.randint(0, rows, (B,))
+        s, act, r, s2, d = (data[k][idx] for k in ("obs", "act", "rew", "next", "done"))
+        pi, log_pi = actor(s)
+        alpha_loss = -(log_alpha * (log_pi + target_entropy).detach()).mean()
+        alpha = log_alpha.exp().detach()
+        actor_loss = (alpha * log_pi - critics(s, pi).min(0).values).mean()
+        q_data = critics(s, act)  # [2, B]
+        with torch.no_grad():
+            a2, _ = actor(s2)
+            y = r + gamma * (1 - d) * targets(s2, a2).min(0).values
+        td_loss = ((q_data - y) ** 2).mean(1).sum()
+        # The penalty: n actions per state from each proposal, through both critics in one pass.
+        s_rep = s.repeat_interleave(n, 0)
+        with torch.no_grad():
+            a_cur, lp_cur = actor(s_rep)
+            a_next, lp_next = actor(s2.repeat_interleave(n, 0))
+        a_rand = torch.rand(B * n, A) * 2 - 1
+        q_samples = critics(torch.cat([s_rep] * 3), torch.cat([a_rand, a_cur, a_next]))  # [2, 3Bn]
+        q_rand, q_cur, q_next = (q.reshape(2, B, n) for q in q_samples.split(B * n, dim=1))
+        cat = torch.cat([q_rand - uniform_log_density, q_next - lp_next.reshape(1, B, n),
+                         q_cur - lp_cur.reshape(1, B, n)], dim=-1)
+        penalty = (temp * torch.logsumexp(cat / temp, dim=-1) - q_data).mean(1).sum()
+        critic_loss = td_loss + weight * penalty
+        alpha_opt.zero_grad()
+        alpha_loss.backward()
+        alpha_opt.step()
+        actor_opt.zero_grad()
+        actor_loss.backward()
+        actor_opt.step()
+        critic_opt.zero_grad()
+        critic_loss.backward()
+        critic_opt.step()
+        with torch.no_grad():
+            for t, c in zip(targets.parameters(), critics.parameters()):
+                t.mul_(1 - tau).add_(c, alpha=tau)
+
+    return update
+
+
 def main():
     p = argparse.ArgumentParser()
+    p.add_argument("--algorithm", default="", help="edac or sac-n (by --eta) or cql")
     p.add_argument("--num-critics", type=int, default=10)
     p.add_argument("--eta", type=float, default=1.0)
     p.add_argument("--batch", type=int, default=256)
@@ -93,6 +159,11 @@ def main():
     torch.manual_seed(0)
     hidden = [int(h) for h in a.hidden.split(",")]
     N, B, A = a.num_critics, a.batch, a.act_dim
+    if a.algorithm == "cql":
+        run(a, cql_update_function(a, hidden))
+        return
+    if a.algorithm not in ("", "edac", "sac-n"):
+        raise SystemExit(f"torch_update.py: no PyTorch update for '{a.algorithm}' (edac, sac-n, cql)")
 
     actor = Actor(a.obs_dim, A, hidden)
     critics = Critics(N, a.obs_dim, A, hidden)
@@ -149,6 +220,10 @@ def main():
             for t, c in zip(targets.parameters(), critics.parameters()):
                 t.mul_(1 - tau).add_(c, alpha=tau)
 
+    run(a, update)
+
+
+def run(a, update):
     for _ in range(3):
         update()
     start, n = time.perf_counter(), 0

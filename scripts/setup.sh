@@ -43,7 +43,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   pybind11-dev python3-dev python3-numpy python3-pytest   # the Python module edac and its tests
 )
-[ "$with_torch" = 1 ] && packages+=(python3-torch python3-numpy libopenblas0-pthread)
+[ "$with_torch" = 1 ] && packages+=(python3-torch python3-numpy libopenblas0-pthread libopenblas0-openmp)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,4 +1,4 @@
-// edac bench update / env / data: benchmarks that print numbers (one JSON object with --json).
+// edac bench update / env / data / gemm: benchmarks that print numbers (one JSON object with --json).
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -6,6 +6,7 @@
 
 #include "bench/data_bench.h"
 #include "bench/env_bench.h"
+#include "bench/gemm_bench.h"
 #include "bench/update_bench.h"
 #include "cli/command.h"
 #include "cli/common.h"
@@ -148,12 +149,51 @@ void add_bench_data(CLI::App& bench, Commands& out) {
 
 }  // namespace
 
+struct GemmArgs {
+  bench::GemmBenchOptions options;
+  bool json = false;
+};
+
+int run_bench_gemm(const GemmArgs& a) {
+  const bench::GemmBenchOptions& o = a.options;
+  const auto r = bench::run_gemm_bench(o);
+  if (a.json) {
+    nlohmann::json j{{"gflops_per_s", r.gflops_per_s}, {"per_thread_gflops_per_s", r.per_thread_gflops_per_s},
+                     {"gemms", r.gemms}, {"threads", r.threads}, {"m", o.m}, {"n", o.n}, {"k", o.k},
+                     {"trans_a", o.trans_a}, {"trans_b", o.trans_b}, {"precision", o.precision}};
+    std::cout << j.dump() << "\n";
+    return 0;
+  }
+  std::printf("%s GEMM %dx%dx%d%s%s on %d threads at once: %.1f GFLOP/s (%.1f per thread, %lld GEMMs)\n",
+              o.precision.c_str(), o.m, o.n, o.k, o.trans_a ? " A^T" : "", o.trans_b ? " B^T" : "", r.threads,
+              r.gflops_per_s, r.per_thread_gflops_per_s, r.gemms);
+  return 0;
+}
+
+void add_bench_gemm(CLI::App& bench, Commands& out) {
+  auto a = std::make_shared<GemmArgs>();
+  bench::GemmBenchOptions& o = a->options;
+  CLI::App* cmd = bench.add_subcommand("gemm", "GEMM rate of edac's kernels, one GEMM per thread on every thread");
+  cmd->add_option("--m", o.m, "Rows of C")->capture_default_str()->check(positive());
+  cmd->add_option("--n", o.n, "Columns of C")->capture_default_str()->check(positive());
+  cmd->add_option("--k", o.k, "Inner dimension")->capture_default_str()->check(positive());
+  cmd->add_flag("--trans-a", o.trans_a, "A stored transposed (the weight-gradient GEMM)");
+  cmd->add_flag("--trans-b", o.trans_b, "B stored transposed (the delta chain)");
+  cmd->add_option("--threads", o.threads, "Threads (0 = all cores)")->capture_default_str()->check(non_negative());
+  cmd->add_option("--seconds", o.seconds, "Timed seconds")->capture_default_str()->check(positive());
+  cmd->add_option("--precision", o.precision, "GEMM inputs: fp32 or bf16")->capture_default_str()
+      ->check(CLI::IsMember({"fp32", "bf16"}));
+  cmd->add_flag("--json", a->json, "Print one JSON object");
+  out.push_back({cmd, [a] { return run_bench_gemm(*a); }});
+}
+
 void add_bench_commands(CLI::App& root, Commands& out) {
   CLI::App* bench = root.add_subcommand("bench", "Benchmarks that print numbers");
   bench->require_subcommand(1);
   add_bench_update(*bench, out);
   add_bench_env(*bench, out);
   add_bench_data(*bench, out);
+  add_bench_gemm(*bench, out);
 }
 
 }  // namespace edac::cli
