@@ -89,13 +89,15 @@ void init_critic_orthogonal(CriticEnsemble<T>& critics, Rng& rng) {
 }
 
 template <class T>
-T gradient_diversity_loss(int N, int B, int A, const T* const* g, T eps, T* const* r, T* mean_cosine) {
+T gradient_diversity_loss(int N, int B, int A, const T* const* g, T eps, T* const* r, T* mean_cosine, T* scratch) {
   require(N >= 2, "the diversity loss needs at least 2 critics");
   const T pair_scale = T(1) / (T(B) * T(N - 1));
-  AlignedVector<T> unit(static_cast<std::size_t>(N) * A), norm(N), sum(A);
+  T* unit = scratch;                                     // N × A: ĝ of one sample
+  T* norm = unit + static_cast<std::size_t>(N) * A;      // N
+  T* sum = norm + N;                                     // A: Σ_i ĝ_i
   T total = 0;
   for (int b = 0; b < B; ++b) {
-    std::fill(sum.begin(), sum.end(), T(0));
+    std::fill(sum, sum + A, T(0));
     T self = 0;
     for (int i = 0; i < N; ++i) {
       const T* gi = g[i] + static_cast<std::size_t>(b) * A;
@@ -117,7 +119,7 @@ T gradient_diversity_loss(int N, int B, int A, const T* const* g, T eps, T* cons
     total += sum_sq - self;  // Σ_{i≠j} ĝ_i·ĝ_j
     if (!r) continue;
     for (int i = 0; i < N; ++i) {
-      const T* ui = unit.data() + static_cast<std::size_t>(i) * A;
+      const T* ui = unit + static_cast<std::size_t>(i) * A;
       T* ri = r[i] + static_cast<std::size_t>(b) * A;
       // c_i = ∂L/∂ĝ_i = 2(Σ_j ĝ_j − ĝ_i) / (B(N−1)), then through ĝ = g/(‖g‖+eps):
       // r_i = c_i/(‖g_i‖+eps) − ĝ_i (ĝ_i·c_i)/‖g_i‖  (the second term is 0 when g_i = 0).
@@ -179,7 +181,7 @@ void critic_member_gradients(const CriticEnsemble<T>& critics, const T* member_p
   template struct CriticEnsemble<T>;                                                                            \
   template void init_critic_official<T>(CriticEnsemble<T>&, Rng&);                                              \
   template void init_critic_orthogonal<T>(CriticEnsemble<T>&, Rng&);                                            \
-  template T gradient_diversity_loss<T>(int, int, int, const T* const*, T, T* const*, T*);                       \
+  template T gradient_diversity_loss<T>(int, int, int, const T* const*, T, T* const*, T*, T*);                   \
   template void critic_member_gradients<T>(const CriticEnsemble<T>&, const T*, int, const T*, const T*, T, const T*, \
                                            const T* const*, const T* const*, T* const*, T*, T*);
 EDAC_INSTANTIATE_CRITIC(float)

@@ -45,9 +45,13 @@ void init_critic_orthogonal(CriticEnsemble<T>& critics, Rng& rng);
 //   ĝ = g / (‖g‖ + eps),  L = (1/B) Σ_b (1/(N−1)) Σ_{i≠j} ĝ_ib · ĝ_jb
 // computed as ‖Σ_i ĝ_i‖² − Σ_i ‖ĝ_i‖² per sample (exact, O(N·A)). Requires N ≥ 2.
 // If r is not null, writes r_i = ∂L/∂g_i. Returns L; *mean_cosine (if not null) receives
-// the mean cosine similarity over samples and ordered pairs, L / N.
+// the mean cosine similarity over samples and ordered pairs, L / N. `scratch` holds
+// diversity_scratch_size(N, A) values (the caller's workspace, so a step allocates nothing).
+inline std::size_t diversity_scratch_size(int N, int A) {
+  return static_cast<std::size_t>(N) * A + static_cast<std::size_t>(N) + static_cast<std::size_t>(A);
+}
 template <class T>
-T gradient_diversity_loss(int N, int B, int A, const T* const* g, T eps, T* const* r, T* mean_cosine);
+T gradient_diversity_loss(int N, int B, int A, const T* const* g, T eps, T* const* r, T* mean_cosine, T* scratch);
 
 // Accumulates into `grads` the weight gradient of one member for
 //   Σ_b e_b · Q(x_b)  +  eta · Σ_b r_b · ∂Q(x_b)/∂a_b
