@@ -133,6 +133,11 @@ def main():
               lambda m: m.__setitem__("run.sampling_rng", ":".join(["0" * 16] * 4 + m["run.sampling_rng"].split(":")[4:])),
               "all zero")
     restamped("run.epoch out of step with the updates", lambda m: m.__setitem__("run.epoch", "1"), "run.updates")
+    # An optimiser the learner steps on every update, its counter reset: Adam's bias correction
+    # would restart mid-run (a fuzz finding: it trained, then failed when saving).
+    for optimizer in ("actor", "critics", "log_alpha"):
+        restamped("learner.optim.%s.step = 0" % optimizer,
+                  lambda m, o=optimizer: m.__setitem__("learner.optim.%s.step" % o, "0"), "steps it on every update")
     restamped("run.epoch with a leading space", lambda m: m.__setitem__("run.epoch", " 3"), "not an integer")
     restamped("run.epoch in hexadecimal", lambda m: m.__setitem__("run.epoch", "0x3"), "not an integer")
     restamped("learner.log_alpha not a float's bits", lambda m: m.__setitem__("learner.log_alpha", "3ff0000000000001"),

@@ -71,7 +71,7 @@ void BehaviourCloning::visit_state(StateVisitor& v) {
   v.tensor("actor", actor_.params);
   visit_adam(v, "optim.actor", adam_);
   v.counter("step", step_);
-  check_optimizer_steps(step_, {{"optim.actor", &adam_}});
+  check_optimizer_steps(step_, {{"optim.actor", &adam_, true}});
 }
 
 LearnerEntry bc_entry() {

@@ -324,7 +324,9 @@ void Cql::visit_state(StateVisitor& v) {
   v.scalar("log_alpha", log_alpha_);
   v.counter("step", step_);
   v.rng("rng.policy_noise", noise_rng_);
-  check_optimizer_steps(step_, {{"optim.actor", &actor_adam_}, {"optim.critics", &critic_adam_}, {"optim.log_alpha", &alpha_adam_}});
+  check_optimizer_steps(step_, {{"optim.actor", &actor_adam_, true},
+                                {"optim.critics", &critic_adam_, true},
+                                {"optim.log_alpha", &alpha_adam_, config_.automatic_entropy_tuning}});
 }
 
 namespace {

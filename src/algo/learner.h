@@ -62,14 +62,23 @@ inline void visit_adam(StateVisitor& visitor, const std::string& name, nn::AdamS
   visitor.counter(name + ".step", state.step);
 }
 
-// After a load: each optimiser is stepped on every update or on none (a fixed temperature),
-// so its counter is 0 or the learner's step; anything else was not written by edac.
-inline void check_optimizer_steps(long long step,
-                                  std::initializer_list<std::pair<const char*, const nn::AdamState<float>*>> optimizers) {
-  for (const auto& [name, state] : optimizers)
-    if (state->step != 0 && state->step != step)
-      throw Error(std::string("learner.") + name + ".step = " + std::to_string(state->step) + " does not match learner.step = " +
-                  std::to_string(step) + " (the checkpoint was altered?)");
+// After a load: each optimiser is stepped on every update (its counter is the learner's step)
+// or on none (a fixed temperature: 0); any other counter was not written by edac, and a counter
+// of 0 where the learner steps it would let Adam's bias correction restart mid-run.
+struct OptimizerSteps {
+  const char* name;
+  const nn::AdamState<float>* state;
+  bool stepped_every_update;
+};
+inline void check_optimizer_steps(long long step, std::initializer_list<OptimizerSteps> optimizers) {
+  for (const OptimizerSteps& o : optimizers) {
+    const long long expected = o.stepped_every_update ? step : 0;
+    if (o.state->step != expected)
+      throw Error(std::string("learner.") + o.name + ".step = " + std::to_string(o.state->step) + " where this learner " +
+                  (o.stepped_every_update ? "steps it on every update (learner.step = " + std::to_string(step) + ")"
+                                          : std::string("never steps it (0)")) +
+                  "; the checkpoint was altered?");
+  }
 }
 
 // pool.run with the learner's GEMM precision on every thread that runs a task (nn/gemm.h):

@@ -33,9 +33,10 @@ void SacNLearner::visit_state(StateVisitor& v) {
   v.counter("step", step);
   sac_.set_step(step);
   v.rng("rng.policy_noise", sac_.noise_rng());
-  check_optimizer_steps(step, {{"optim.actor", &sac_.actor_optimizer()},
-                               {"optim.critics", &sac_.critic_optimizer()},
-                               {"optim.log_alpha", &sac_.alpha_optimizer()}});
+  const bool temperature_learned = sac_.config().temperature != TemperatureMode::fixed;
+  check_optimizer_steps(step, {{"optim.actor", &sac_.actor_optimizer(), true},
+                               {"optim.critics", &sac_.critic_optimizer(), true},
+                               {"optim.log_alpha", &sac_.alpha_optimizer(), temperature_learned}});
 }
 
 namespace {
