@@ -34,7 +34,7 @@ done
 
 field() { $py -c "import json,sys; print(json.loads(sys.stdin.read())['$1'])"; }
 gemm_peak() {  # the GEMM peak of edac's kernels on all cores, one 256^3 GEMM per thread
-  "$edac" bench gemm --precision "$1" --seconds 3 --json | field gflops_per_s
+  "$edac" bench gemm --precision "$1" --seconds 3 --json | $py -c "import json,sys; print(f\"{json.load(sys.stdin)['gflops_per_s']:.0f}\")"
 }
 printf "%-10s %6s %12s %12s %12s %9s %9s  %s\n" config batch "edac fp32" "edac bf16" "torch best" "fp32/pt" "bf16/pt" \
   "fastest PyTorch set-up"
