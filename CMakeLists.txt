@@ -67,6 +67,8 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${EDAC_PRESET_FIL
 configure_file(src/train/presets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/presets.cpp @ONLY)
 
 find_package(yaml-cpp REQUIRED)    # Debian's libyaml-cpp-dev 0.7
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)   # Debian's libcpp-httplib-dev 0.11: the dashboard
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -148,6 +150,11 @@ add_library(edac_engine STATIC
   src/collect/select.cpp
   src/eval/actor_policy.cpp
   src/policy/act_server.cpp
+  src/dashboard/run_index.cpp
+  src/dashboard/curves.cpp
+  src/dashboard/run_files.cpp
+  src/dashboard/api.cpp
+  src/dashboard/figure.cpp
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp
@@ -165,9 +172,9 @@ set_property(SOURCE src/core/data_file.cpp APPEND PROPERTY COMPILE_DEFINITIONS
 
 add_executable(edac src/cli/main.cpp src/cli/common.cpp src/cli/stop_signals.cpp src/cli/bench_commands.cpp
   src/cli/env_commands.cpp src/cli/dataset_commands.cpp src/cli/collect_commands.cpp src/cli/train_commands.cpp
-  src/cli/policy_commands.cpp)
+  src/cli/policy_commands.cpp src/cli/dashboard_commands.cpp src/dashboard/server.cpp)
 target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
-target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11)
+target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11 PkgConfig::HTTPLIB)
 
 # An application embedding a trained policy through the public API (edac/policy.h, edac/env.h).
 add_executable(run_policy examples/run_policy.cpp)
@@ -182,6 +189,9 @@ install(FILES include/edac/policy.h ${CMAKE_CURRENT_BINARY_DIR}/generated/includ
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/edac)
 install(DIRECTORY policies/ DESTINATION ${CMAKE_INSTALL_DATADIR}/edac/policies)
 install(DIRECTORY data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/edac/data)
+# The dashboard's page and edac plot's renderer (found by edac::data_file as web/...).
+install(DIRECTORY web/public/ DESTINATION ${CMAKE_INSTALL_DATADIR}/edac/web/public)
+install(DIRECTORY web/dist/ DESTINATION ${CMAKE_INSTALL_DATADIR}/edac/web/dist)
 set(EDAC_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/edac)
 install(EXPORT edacTargets NAMESPACE edac:: DESTINATION ${EDAC_CMAKE_DIR})
 configure_package_config_file(cmake/edacConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/edacConfig.cmake
@@ -262,3 +272,17 @@ endforeach()
 # edac collect train stopped at random moments and resumed, or extended: the same bytes.
 add_test(NAME collect_resume COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/collect_resume_test.py
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/collect_resume)
+# The dashboard (tests/dashboard/): its server as browsers meet it (traversal, 50 clients for
+# 10 s, half-written lines, 400s, a port in use, nothing written), edac plot's files, the page in
+# Debian's Chromium through Playwright (screenshots in build/dashboard-screenshots/), and the
+# committed bundle (web/dist/) being what web/package-lock.json builds.
+add_test(NAME dashboard_server COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/dashboard/server_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/dashboard_server)
+add_test(NAME dashboard_plot COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/dashboard/plot_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/dashboard_plot)
+add_test(NAME dashboard_browser COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/tests/dashboard/browser_test.mjs
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/dashboard_browser ${CMAKE_CURRENT_BINARY_DIR}/dashboard-screenshots)
+add_test(NAME dashboard_bundle_current COMMAND /bin/sh -c
+  "node build.mjs '${CMAKE_CURRENT_BINARY_DIR}/web-dist' && cmp dist/dashboard.js '${CMAKE_CURRENT_BINARY_DIR}/web-dist/dashboard.js' && cmp dist/plot.mjs '${CMAKE_CURRENT_BINARY_DIR}/web-dist/plot.mjs'"
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/web)
+set_tests_properties(dashboard_server dashboard_plot dashboard_browser dashboard_bundle_current PROPERTIES TIMEOUT 120)

@@ -41,7 +41,14 @@ packages=(
   libhdf5-dev            # D4RL's file format
   python3-h5py           # tests check that h5py reads our files
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
+  libcpp-httplib-dev     # edac dashboard's HTTP server
+  nodejs librsvg2-bin    # edac plot: the dashboard's figure code run by Node, PNG through rsvg-convert
 )
+# The tests of the dashboard's page: Chromium driven by Playwright (web/node_modules, npm ci).
+if [ "$target" = all ]; then
+  packages+=(chromium)
+  command -v npm > /dev/null || packages+=(npm)  # a Node.js from elsewhere brings its own npm
+fi
 [ "$with_torch" = 1 ] && packages+=(python3-torch python3-numpy libopenblas0-pthread)
 
 missing=()
@@ -57,6 +64,12 @@ if [ ${#missing[@]} -gt 0 ]; then
   echo "setup.sh: installed ${#missing[@]} Debian packages in $((SECONDS - start)) s (log: build/logs/apt.log)"
 else
   echo "setup.sh: every Debian package needed is installed"
+fi
+
+if [ "$target" = all ] && [ ! -d web/node_modules/playwright-core ]; then
+  start=$SECONDS
+  quietly build/logs/npm.log npm ci --prefix web --no-audit --no-fund
+  echo "setup.sh: installed web/node_modules from web/package-lock.json in $((SECONDS - start)) s (log: build/logs/npm.log)"
 fi
 
 if [ "$build" = 1 ]; then

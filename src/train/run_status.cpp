@@ -56,11 +56,7 @@ int run_lock_holder(const std::string& dir) {
   return 0;
 }
 
-namespace {
-
-// Each complete line of a JSONL file as an object; a last line without its newline (being
-// written now) is skipped, and so is a line that does not parse.
-std::vector<nlohmann::json> complete_rows(const fs::path& path) {
+std::vector<nlohmann::json> read_complete_jsonl_rows(const std::string& path) {
   std::vector<nlohmann::json> rows;
   std::ifstream in(path, std::ios::binary);
   std::ostringstream buffer;
@@ -74,6 +70,10 @@ std::vector<nlohmann::json> complete_rows(const fs::path& path) {
   }
   return rows;
 }
+
+namespace {
+
+std::vector<nlohmann::json> complete_rows(const fs::path& path) { return read_complete_jsonl_rows(path.string()); }
 
 double number_at(const nlohmann::json& j, const char* key) {
   const auto it = j.find(key);

@@ -4,6 +4,7 @@
 #pragma once
 #include <cmath>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,11 @@ struct RunStatus {
 // Reads `dir` (never writes it, never takes its lock). A half-written last line of a JSONL file
 // (a run writing it now) is skipped. Never throws for a damaged run: it is `unreadable`.
 RunStatus read_run_status(const std::string& dir);
+
+// Each complete line of a JSONL file (metrics.jsonl, timing.jsonl) that is a JSON object, in
+// order: a last line without its newline (being written now) and a line that does not parse
+// are skipped. A missing file has no rows. The dashboard's curves read metrics this way.
+std::vector<nlohmann::json> read_complete_jsonl_rows(const std::string& path);
 
 // The pid holding `dir`'s run lock (io/run_lock.h), or 0: read from /proc/locks, so that asking
 // cannot collide with a run that is taking the lock at that moment.

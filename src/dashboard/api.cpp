@@ -1,0 +1,90 @@
+#include "dashboard/api.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "core/text.h"
+#include "dashboard/curves.h"
+#include "dashboard/run_files.h"
+#include "dashboard/run_index.h"
+
+namespace edac::dashboard {
+
+namespace {
+
+// Text from run files may hold bytes that are not UTF-8: replaced rather than refused.
+std::string dump(const nlohmann::json& j) { return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); }
+
+Response error_response(int status, const std::string& message, const std::vector<std::string>& valid = {}) {
+  nlohmann::json j{{"error", message}};
+  if (!valid.empty()) j["valid"] = valid;
+  return {status, "application/json", dump(j)};
+}
+
+std::string content_type_of(const std::string& path) {
+  static const std::map<std::string, std::string> types = {
+      {".json", "application/json"}, {".jsonl", "application/x-ndjson"}, {".csv", "text/csv"},
+      {".yaml", "text/plain; charset=utf-8"}, {".txt", "text/plain; charset=utf-8"}, {".log", "text/plain; charset=utf-8"},
+      {".svg", "image/svg+xml"}, {".png", "image/png"}, {".gif", "image/gif"}, {".mp4", "video/mp4"}};
+  const auto it = types.find(std::filesystem::path(path).extension().string());
+  return it == types.end() ? "application/octet-stream" : it->second;
+}
+
+}  // namespace
+
+Response runs_response(const std::string& root) {
+  const std::vector<IndexedRun> runs = find_runs(root);
+  nlohmann::json j;
+  j["root"] = root;
+  j["runs"] = nlohmann::json::array();
+  std::set<std::string> metrics, keys;
+  for (const IndexedRun& run : runs) {
+    j["runs"].push_back(run_row(run));
+    for (const std::string& m : metric_names(run)) metrics.insert(m);
+    for (const std::string& k : group_keys(run)) keys.insert(k);
+  }
+  j["metrics"] = metrics;
+  j["group_keys"] = keys;
+  return {200, "application/json", dump(j)};
+}
+
+Response curves_response(const std::string& root, const std::string& metric, const std::string& group_by,
+                         const std::vector<std::string>& run_ids) {
+  std::vector<IndexedRun> runs = find_runs(root);
+  if (!run_ids.empty()) {
+    std::vector<IndexedRun> chosen;
+    for (const std::string& id : run_ids) {
+      const auto it = std::find_if(runs.begin(), runs.end(), [&](const IndexedRun& r) { return r.id == id; });
+      if (it == runs.end()) {
+        std::vector<std::string> ids;
+        for (const IndexedRun& r : runs) ids.push_back(r.id);
+        return error_response(400, "unknown run '" + printable(id) + "'", ids);
+      }
+      chosen.push_back(*it);
+    }
+    runs = std::move(chosen);
+  }
+  if (metric.empty()) return error_response(400, "no metric: add ?metric=NAME");
+  try {
+    return {200, "application/json", dump(curve_data(runs, metric, group_by))};
+  } catch (const BadCurveRequest& e) {
+    return error_response(400, e.what(), e.valid());
+  }
+}
+
+Response file_response(const std::string& root, const std::string& relative) {
+  const auto path = run_file_path(root, find_runs(root), relative);
+  if (!path) return error_response(404, "not found");
+  std::ifstream in(*path, std::ios::binary);
+  std::ostringstream bytes;
+  bytes << in.rdbuf();
+  if (!in && !in.eof()) return error_response(404, "not found");
+  return {200, content_type_of(*path), bytes.str()};
+}
+
+}  // namespace edac::dashboard

@@ -1,0 +1,28 @@
+// The dashboard's JSON API, apart from HTTP: each function reads the runs root afresh (runs
+// change while they train) and answers with a status, a content type and a body. Nothing here
+// writes anywhere.
+//   GET /api/runs                           the runs table, and the metrics and group keys there are
+//   GET /api/curves?metric=M[&group_by=K][&run=ID...]   curve data (curves.h); no run: every run
+//   GET /files/RUN_ID/FILE                  a file of a run (run_files.h), else 404
+#pragma once
+#include <string>
+#include <vector>
+
+namespace edac::dashboard {
+
+struct Response {
+  int status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+};
+
+// {"root": ..., "runs": [run_row...], "metrics": [...], "group_keys": [...]}
+Response runs_response(const std::string& root);
+
+// 400 with {"error": ..., "valid": [...]} for an unknown metric, group key or run id.
+Response curves_response(const std::string& root, const std::string& metric, const std::string& group_by,
+                         const std::vector<std::string>& run_ids);
+
+Response file_response(const std::string& root, const std::string& relative);
+
+}  // namespace edac::dashboard

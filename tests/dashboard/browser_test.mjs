@@ -1,0 +1,99 @@
+// The dashboard in a real browser: Debian's Chromium driven by Playwright (playwright-core from
+// web/node_modules, no browser download). On the fixture runs folder (fixture.py): the runs
+// table lists every run and sorts and filters, the curve of a run being written has a point per
+// complete metrics line and gains one when a line is appended, grouping draws one line per
+// group. Screenshots go to SHOT_DIR.
+//   node browser_test.mjs EDAC WORK SHOT_DIR
+import {execFileSync, spawn} from "node:child_process";
+import {appendFileSync, mkdirSync} from "node:fs";
+import {createRequire} from "node:module";
+import {dirname, join} from "node:path";
+import {fileURLToPath} from "node:url";
+
+const here = dirname(fileURLToPath(import.meta.url));
+const require = createRequire(join(here, "../../web/package.json"));
+const {chromium} = require("playwright-core");
+const [edac, work, shots] = process.argv.slice(2);
+mkdirSync(shots, {recursive: true});
+
+const failures = [];
+function check(condition, what) {
+  if (!condition) {
+    failures.push(what);
+    console.log("FAIL:", what);
+  }
+}
+
+const runs = execFileSync("/usr/bin/python3", [join(here, "fixture.py"), edac, work], {encoding: "utf8"}).trim();
+const server = spawn(edac, ["dashboard", "--runs", runs, "--port", "0"], {stdio: ["ignore", "pipe", "inherit"]});
+const port = await new Promise((resolve, reject) => {
+  let text = "";
+  server.stdout.on("data", (chunk) => {
+    text += chunk;
+    const m = text.match(/http:\/\/127\.0\.0\.1:(\d+)\//);
+    if (m) resolve(Number(m[1]));
+  });
+  server.on("exit", (code) => reject(new Error(`the dashboard exited with ${code}: ${text}`)));
+});
+
+// Polls `probe` until it returns true (the page refreshes every 2 s), for up to `ms`.
+async function until(probe, ms = 10000) {
+  const end = Date.now() + ms;
+  while (Date.now() < end) {
+    if (await probe()) return true;
+    await new Promise((r) => setTimeout(r, 200));
+  }
+  return false;
+}
+
+const browser = await chromium.launch({executablePath: "/usr/bin/chromium", headless: true, args: ["--no-sandbox"]});
+try {
+  const page = await browser.newPage({viewport: {width: 1280, height: 1000}});
+  const pageErrors = [];
+  page.on("pageerror", (e) => pageErrors.push(String(e)));
+  await page.goto(`http://127.0.0.1:${port}/`);
+  const rows = page.locator("table.runs tbody tr");
+  check(await until(async () => (await rows.count()) === 5), `runs table rows: ${await rows.count()} (want 5)`);
+  const ids = await page.locator("table.runs tbody tr").evaluateAll((trs) => trs.map((tr) => tr.dataset.run));
+  check(JSON.stringify(ids) === JSON.stringify(["broken", "orphan", "sweep/n10-seed0", "sweep/n10-seed1", "sweep/n20-seed0"]), `rows ${ids}`);
+  check((await page.locator('tr[data-run="broken"]').innerText()).includes("unreadable: "), "a damaged run shows as unreadable: reason");
+  const dots = page.locator("#curve-figure g[aria-label=dot] circle");
+  check(await until(async () => (await dots.count()) === 4 + 4 + 2 + 1), `every run's points: ${await dots.count()} (want 11, orphan's 1)`);
+  await page.screenshot({path: join(shots, "dashboard-all-runs.png"), fullPage: true});
+
+  // Sorting by best score, high first (a second click), and filtering.
+  await page.click('th[data-key="best_score"]');
+  await page.click('th[data-key="best_score"]');
+  const first = await rows.first().getAttribute("data-run");
+  check(first === "sweep/n10-seed1", `sorted by best score, highest first: ${first}`);
+  await page.fill("#filter input", "n10");
+  check(await until(async () => (await rows.count()) === 2), `filter 'n10': ${await rows.count()} rows`);
+  await page.fill("#filter input", "");
+
+  // One run being written: a point per complete line, one more when a line is appended.
+  await page.check('tr[data-run="sweep/n20-seed0"] input[type=checkbox]');
+  check(await until(async () => (await dots.count()) === 2), `the checked run's points: ${await dots.count()} (want 2)`);
+  // fixture.py left '{"epoch": 3, "updates": 3' half-written: the rest of that line.
+  appendFileSync(join(runs, "sweep/n20-seed0/metrics.jsonl"), '000, "critic_loss": 0.3, "q_mean": 30.0, "normalized_score": 25.0}\n');
+  check(await until(async () => (await dots.count()) === 3), `after a line is appended: ${await dots.count()} points (want 3)`);
+  await page.screenshot({path: join(shots, "dashboard-live-run.png"), fullPage: true});
+
+  // Grouped by num_critics over the sweep's three runs: two lines, two labels.
+  await page.check('tr[data-run="sweep/n10-seed0"] input[type=checkbox]');
+  await page.check('tr[data-run="sweep/n10-seed1"] input[type=checkbox]');
+  await page.selectOption("#group-by select", "num_critics");
+  const lines = page.locator("#curve-figure g[aria-label=line] path");
+  check(await until(async () => (await lines.count()) === 2), `grouped lines: ${await lines.count()} (want 2)`);
+  const labels = await page.locator("#curve-figure g[aria-label=text] text").allTextContents();
+  check(labels.includes("num_critics=10") && labels.includes("num_critics=20"), `group labels ${labels}`);
+  await page.screenshot({path: join(shots, "dashboard-grouped.png"), fullPage: true});
+  check(pageErrors.length === 0, `page errors: ${pageErrors}`);
+} finally {
+  await browser.close();
+  server.kill("SIGINT");
+}
+if (failures.length) {
+  console.log(`${failures.length} failures`);
+  process.exit(1);
+}
+console.log(`dashboard in Chromium: all checks passed (screenshots in ${shots})`);

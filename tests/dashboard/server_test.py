@@ -1,0 +1,170 @@
+"""edac dashboard's server as a user's browser meets it: the runs table's rows and states, curve
+data with a half-written line skipped, 400s naming the valid names, every traversal attempt a
+404, 50 clients at once for 10 s, a port in use named, and nothing in the runs folder changed.
+
+    server_test.py EDAC WORK
+"""
+import http.client
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+sys.path.insert(0, os.path.dirname(__file__))
+import fixture  # noqa: E402
+
+failures = []
+
+
+def check(condition, what):
+    if not condition:
+        failures.append(what)
+        print("FAIL:", what, flush=True)
+
+
+def start(edac, runs, port="0"):
+    p = subprocess.Popen([edac, "dashboard", "--runs", runs, "--port", port], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    line = p.stdout.readline()
+    m = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
+    if not m:
+        p.kill()
+        sys.exit(f"the dashboard did not start: {line!r} {p.stderr.read()!r}")
+    return p, int(m.group(1))
+
+
+def get(port, path, timeout=10):
+    c = http.client.HTTPConnection("127.0.0.1", port, timeout=timeout)
+    c.request("GET", path)  # http.client sends the path as written: no ".." folding
+    r = c.getresponse()
+    body = r.read()
+    c.close()
+    return r.status, body
+
+
+def get_json(port, path):
+    status, body = get(port, path)
+    return status, json.loads(body)
+
+
+def main():
+    edac, work = sys.argv[1], sys.argv[2]
+    runs = fixture.make(edac, work)
+    lock = fixture.hold_lock(runs)
+    before = fixture.snapshot(work)
+    server, port = start(edac, runs)
+    try:
+        # The runs table: every run, nested ones found, damaged ones named with their reason.
+        status, table = get_json(port, "/api/runs")
+        check(status == 200, f"/api/runs status {status}")
+        rows = {r["id"]: r for r in table["runs"]}
+        check(sorted(rows) == ["broken", "orphan", "sweep/n10-seed0", "sweep/n10-seed1", "sweep/n20-seed0"],
+              f"runs found: {sorted(rows)} (the symlinked 'linked' must not be one)")
+        check(rows["sweep/n10-seed0"]["state"] == "finished", f"finished run: {rows['sweep/n10-seed0']['state']}")
+        check(rows["sweep/n10-seed0"]["num_critics"] == "10" and rows["sweep/n10-seed1"]["train_seed"] == "1",
+              "config columns")
+        check(rows["sweep/n10-seed0"]["best_score"] == 40.0 and rows["sweep/n10-seed0"]["updates_done"] == 4000,
+              f"scores and progress: {rows['sweep/n10-seed0']}")
+        live = rows["sweep/n20-seed0"]
+        check(live["state"] == "running" and live["eta_s"] == 20.0 and live["updates_per_s"] == 100.0,
+              f"a running run, 2000 updates left at 100/s: {live['state']} ETA {live['eta_s']}")
+        check(rows["sweep/n20-seed0"]["updates_done"] == 2000 and rows["sweep/n20-seed0"]["updates_planned"] == 4000,
+              "a run part-way: 2000 of 4000 updates (its half-written third line skipped)")
+        for bad in ("broken", "orphan"):
+            check(rows[bad]["state"] == "unreadable" and rows[bad]["reason"], f"{bad}: {rows[bad]['state']} {rows[bad]['reason']!r}")
+        check("normalized_score" in table["metrics"] and "epoch" not in table["metrics"], f"metrics {table['metrics']}")
+        check("num_critics" in table["group_keys"], "group keys")
+
+        # Curves: one group per run, the half-written line skipped; grouped: mean and sample std.
+        status, curves = get_json(port, "/api/curves?metric=normalized_score&run=sweep/n20-seed0")
+        check(status == 200 and [p["mean"] for p in curves["groups"][0]["points"]] == [5.0, 15.0],
+              f"curve of a run being written: {curves}")
+        status, curves = get_json(port, "/api/curves?metric=normalized_score&group_by=num_critics"
+                                        "&run=sweep/n10-seed0&run=sweep/n10-seed1&run=sweep/n20-seed0")
+        groups = {g["name"]: g for g in curves.get("groups", [])}
+        check(sorted(groups) == ["num_critics=10", "num_critics=20"], f"groups {sorted(groups)}")
+        first = groups["num_critics=10"]["points"][0]
+        check(first == {"update": 1000, "mean": 15.0, "std": 50 ** 0.5, "n": 2}, f"mean ± std across seeds: {first}")
+        with open(os.path.join(runs, "sweep", "n20-seed0", "metrics.jsonl"), "a") as f:
+            f.write(fixture.metrics_line(3, 99.0)[25:])  # the line completed
+        status, curves = get_json(port, "/api/curves?metric=normalized_score&run=sweep/n20-seed0")
+        check([p["mean"] for p in curves["groups"][0]["points"]] == [5.0, 15.0, 99.0], "the completed line is read")
+
+        # Unknown names: 400 with the valid ones.
+        status, err = get_json(port, "/api/curves?metric=normalised_score")
+        check(status == 400 and "normalized_score" in err.get("valid", []) and "did you mean" in err["error"],
+              f"unknown metric: {status} {err}")
+        status, err = get_json(port, "/api/curves?metric=normalized_score&group_by=critics")
+        check(status == 400 and "num_critics" in err.get("valid", []), f"unknown group key: {status} {err}")
+        status, err = get_json(port, "/api/curves?metric=normalized_score&run=nope")
+        check(status == 400 and "sweep/n10-seed0" in err.get("valid", []), f"unknown run: {status} {err}")
+
+        # Files: a run's own file served as it is; every way out is a 404 that says nothing.
+        status, body = get(port, "/files/sweep/n10-seed0/summary.json")
+        check(status == 200 and json.loads(body)["status"] == "finished", f"a run's file: {status}")
+        secret = os.path.join(work, "outside", "secret.txt")
+        for path in ["/files/../outside/secret.txt", "/files/%2e%2e/outside/secret.txt", "/files/%2E%2E%2Foutside%2Fsecret.txt",
+                     "/files/sweep/n10-seed0/../../../outside/secret.txt", "/files/sweep/%2e%2e/%2e%2e/outside/secret.txt",
+                     "/files/" + secret, "/files/%2F" + secret.lstrip("/").replace("/", "%2F"), "/files//etc/passwd",
+                     "/files/sweep/n10-seed0/leak.txt", "/files/linked/config.yaml", "/files/sweep/./n10-seed0/summary.json",
+                     "/files/sweep/n10-seed0", "/files/sweep\\..\\..\\outside\\secret.txt", "/files/sweep/n10-seed0/%00summary.json",
+                     "/files/broken/../../outside/secret.txt", "/../outside/secret.txt", "/files/", "/nothing"]:
+            status, body = get(port, path)
+            check(status == 404 and fixture.SECRET.encode() not in body, f"{path}: {status} {body[:80]!r}")
+
+        # 50 clients at once for 10 s: every request answered.
+        answered, errors = [0] * 50, []
+        stop_at = time.time() + 10
+
+        def client(i):
+            paths = ["/api/runs", "/api/curves?metric=normalized_score&group_by=num_critics", "/", "/assets/dashboard.js"]
+            k = 0
+            while time.time() < stop_at:
+                try:
+                    status, _ = get(port, paths[(i + k) % len(paths)], timeout=20)
+                    if status != 200:
+                        errors.append(f"client {i}: status {status}")
+                    answered[i] += 1
+                except Exception as e:  # noqa: BLE001 - any failure is the finding
+                    errors.append(f"client {i}: {e!r}")
+                k += 1
+
+        threads = [threading.Thread(target=client, args=(i,)) for i in range(50)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        print(f"50 clients for 10 s: {sum(answered)} answers, fewest per client {min(answered)}, {len(errors)} errors")
+        check(not errors and min(answered) > 0, f"concurrent clients: {errors[:5]}")
+
+        # A second dashboard on the same port: a clear error naming it.
+        second = subprocess.run([edac, "dashboard", "--runs", runs, "--port", str(port)], capture_output=True, text=True,
+                                timeout=20)
+        check(second.returncode == 1 and f"port {port}" in second.stderr and "in use" in second.stderr,
+              f"port in use: {second.returncode} {second.stderr!r}")
+        missing = subprocess.run([edac, "dashboard", "--runs", os.path.join(work, "no-such")], capture_output=True,
+                                 text=True, timeout=20)
+        check(missing.returncode == 1 and "no-such" in missing.stderr, f"missing runs folder: {missing.stderr!r}")
+    finally:
+        server.send_signal(signal.SIGINT)
+        try:
+            code = server.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            server.kill()
+            code = "hung"
+    lock.close()
+    check(code == 0, f"Ctrl-C ends the dashboard with 0, got {code}")
+    after = fixture.snapshot(work)
+    completed = os.path.join(runs, "sweep", "n20-seed0", "metrics.jsonl")  # the test's own append
+    before.pop(completed), after.pop(completed)
+    check(before == after, "the runs folder is as it was: the dashboard wrote nothing")
+    if failures:
+        sys.exit(f"{len(failures)} failures")
+    print("dashboard server: all checks passed")
+
+
+main()

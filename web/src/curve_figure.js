@@ -1,0 +1,39 @@
+// The learning-curve figure: one line per group (its mean over the group's runs at each update,
+// a dot at each point) inside a band of ± one standard deviation, each line labelled at its end.
+// The same code draws the dashboard's curves in the page and `edac plot`'s files in Node.
+//
+// Input, the curve data of docs/dashboard.md:
+//   {metric, group_by, groups: [{name, runs, points: [{update, mean, std, n}]}],
+//    references?: [{label, value}]}   (horizontal reference lines, e.g. a published score)
+import * as Plot from "@observablehq/plot";
+
+export function curveFigure(data, {document, width = 760, height = 420} = {}) {
+  const rows = [];
+  for (const group of data.groups)
+    for (const p of group.points)
+      rows.push({group: group.name, update: p.update, mean: p.mean, lo: p.mean - p.std, hi: p.mean + p.std, n: p.n});
+  const names = data.groups.map((g) => g.name);
+  const references = data.references ?? [];
+  // Room on the right for the end labels, up to a limit (long run paths are cut by the edge).
+  const longest = Math.max(0, ...names.map((n) => n.length));
+  const marginRight = Math.min(280, 16 + 6.5 * longest);
+  return Plot.plot({
+    document,
+    width,
+    height,
+    marginRight,
+    marginLeft: 56,
+    style: {fontFamily: "sans-serif", fontSize: "11px", background: "white"},
+    x: {label: "updates", grid: true, tickFormat: "s"},
+    y: {label: data.metric, grid: true},
+    color: {type: "categorical", domain: names, scheme: "tableau10"},
+    marks: [
+      Plot.areaY(rows, {x: "update", y1: "lo", y2: "hi", z: "group", fill: "group", fillOpacity: 0.18}),
+      Plot.lineY(rows, {x: "update", y: "mean", z: "group", stroke: "group", strokeWidth: 1.6}),
+      Plot.dot(rows, {x: "update", y: "mean", fill: "group", r: 2.2, title: (d) => `${d.group}\nupdate ${d.update}\n${d.mean.toFixed(3)} ± ${(d.hi - d.mean).toFixed(3)} (n = ${d.n})`}),
+      Plot.text(rows, Plot.selectLast({x: "update", y: "mean", z: "group", text: "group", fill: "group", dx: 5, textAnchor: "start"})),
+      Plot.ruleY(references, {y: "value", stroke: "#555", strokeDasharray: "5,4"}),
+      Plot.text(references, {y: "value", text: "label", frameAnchor: "left", dy: -6, dx: 4, fill: "#555", textAnchor: "start"}),
+    ],
+  });
+}
