@@ -4,7 +4,8 @@
 # dataset (uniform random actions, 200 000 rows: a fifth of D4RL's file), trains EDAC on it
 # with the paper's settings for this dataset (N = 10 critics, eta = 0), and prints, side by
 # side, the random policy, the dataset itself and the trained policy, with the learning curve:
-# from data in which the cheetah never runs, it learns to run (docs/results.md#the-main-job).
+# from data in which the cheetah never runs, it learns to run (docs/results.md#the-main-job);
+# ends with the learning curve's figure (edac plot) and the dashboard's command.
 #   scripts/main_job.sh [UPDATES]      default 16000 (the curve leaves its early dip at 12 000-14 000)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -56,5 +57,7 @@ top = max(max(s for _, s in curve), 1.0)
 for updates, score in curve:
     print("  %7d updates %6.1f  %s" % (updates, score, "#" * max(0, int(round(40 * score / top)))))
 PYTHON
-echo "run directory: ${run_dir} (metrics.csv, metrics.jsonl; scripts/curves.py ${run_dir})"
+build/edac plot "${run_dir}" --out "${run_dir}/learning_curve.svg"
+echo "run directory: ${run_dir} (metrics.csv, metrics.jsonl, the figure learning_curve.svg)"
+echo "to watch runs live: build/edac dashboard --runs runs   (then open http://127.0.0.1:8787/)"
 echo "the full run: build/edac train --preset edac/halfcheetah-random (3 000 000 updates; --num_epochs N shortens it)"
