@@ -1,6 +1,7 @@
 #include "dashboard/api.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -10,6 +11,7 @@
 
 #include "core/text.h"
 #include "dashboard/curves.h"
+#include "dashboard/pose.h"
 #include "dashboard/run_files.h"
 #include "dashboard/run_index.h"
 
@@ -74,6 +76,28 @@ Response curves_response(const std::string& root, const std::string& metric, con
     return {200, "application/json", dump(curve_data(runs, metric, group_by))};
   } catch (const BadCurveRequest& e) {
     return error_response(400, e.what(), e.valid());
+  }
+}
+
+Response pose_response(const std::string& env_name, const std::map<std::string, std::string>& angles) {
+  if (env_name.empty()) return error_response(400, "no env: add ?env=halfcheetah, hopper or walker2d");
+  std::map<std::string, double> values;
+  for (const auto& [name, text] : angles) {
+    std::size_t used = 0;
+    double v = NAN;
+    try {
+      v = std::stod(text, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != text.size() || !std::isfinite(v))
+      return error_response(400, "joint '" + printable(name) + "': '" + printable(text) + "' is not a finite number of radians");
+    values[name] = v;
+  }
+  try {
+    return {200, "application/json", dump(pose(env_name, values))};
+  } catch (const Error& e) {  // an unknown env or joint
+    return error_response(400, e.what());
   }
 }
 

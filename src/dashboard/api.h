@@ -3,8 +3,10 @@
 // writes anywhere.
 //   GET /api/runs                           the runs table, and the metrics and group keys there are
 //   GET /api/curves?metric=M[&group_by=K][&run=ID...]   curve data (curves.h); no run: every run
+//   GET /api/pose?env=E[&JOINT=RADIANS...]  the robot posed by MuJoCo (pose.h)
 //   GET /files/RUN_ID/FILE                  a file of a run (run_files.h), else 404
 #pragma once
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,6 +24,10 @@ Response runs_response(const std::string& root);
 // 400 with {"error": ..., "valid": [...]} for an unknown metric, group key or run id.
 Response curves_response(const std::string& root, const std::string& metric, const std::string& group_by,
                          const std::vector<std::string>& run_ids);
+
+// `angles`: joint name -> its value as text (radians). 400 for an unknown env or joint, or a
+// value that is not a finite number.
+Response pose_response(const std::string& env_name, const std::map<std::string, std::string>& angles);
 
 Response file_response(const std::string& root, const std::string& relative);
 

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <vector>
@@ -84,6 +85,12 @@ Server::Server(const ServerOptions& options) : impl_(std::make_unique<Impl>()) {
     std::vector<std::string> ids;
     for (std::size_t i = 0; i < req.get_param_value_count("run"); ++i) ids.push_back(req.get_param_value("run", i));
     reply(res, curves_response(root, req.get_param_value("metric"), req.get_param_value("group_by"), ids));
+  });
+  s.http.Get("/api/pose", [](const httplib::Request& req, httplib::Response& res) {
+    std::map<std::string, std::string> angles;
+    for (const auto& [key, value] : req.params)
+      if (key != "env") angles[key] = value;
+    reply(res, pose_response(req.get_param_value("env"), angles));
   });
   // Matched against the decoded path, so %2e%2e arrives here as "..", and is refused there.
   s.http.Get(R"(/files/(.*))", [root](const httplib::Request& req, httplib::Response& res) {

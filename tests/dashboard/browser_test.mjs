@@ -83,10 +83,51 @@ try {
   await page.check('tr[data-run="sweep/n10-seed1"] input[type=checkbox]');
   await page.selectOption("#group-by select", "num_critics");
   const lines = page.locator("#curve-figure g[aria-label=line] path");
-  check(await until(async () => (await lines.count()) === 2), `grouped lines: ${await lines.count()} (want 2)`);
-  const labels = await page.locator("#curve-figure g[aria-label=text] text").allTextContents();
-  check(labels.includes("num_critics=10") && labels.includes("num_critics=20"), `group labels ${labels}`);
+  const labels = () => page.locator("#curve-figure g[aria-label=text] text").allTextContents();
+  check(await until(async () => JSON.stringify((await labels()).sort()) === '["num_critics=10","num_critics=20"]'),
+    `group labels ${await labels()}`);
+  check((await lines.count()) === 2, `grouped lines: ${await lines.count()} (want 2)`);
   await page.screenshot({path: join(shots, "dashboard-grouped.png"), fullPage: true});
+
+  // The pose figure: moving the back thigh's slider moves the joints below it (shin, foot) to
+  // where MuJoCo's forward kinematics puts them, and leaves the front leg where it was.
+  const markers = async () =>
+    Object.fromEntries((await page.locator("#pose-figure g[aria-label=dot] title").allTextContents()).map((t) => {
+      const [name, x, z] = t.split(" ");
+      return [name, [Number(x), Number(z)]];
+    }));
+  check(await until(async () => Object.keys(await markers()).length === 6), `cheetah joints drawn: ${Object.keys(await markers())}`);
+  const before = await markers();
+  const expected = await page.evaluate(async () => (await (await fetch("/api/pose?env=halfcheetah&bthigh=0.4")).json()).joints);
+  await page.fill('[data-joint="bthigh"] input[type=number]', "0.4");
+  const near = (p, q) => Math.abs(p[0] - q[0]) < 1e-3 && Math.abs(p[1] - q[1]) < 1e-3;
+  check(await until(async () => {
+    const now = await markers();
+    return expected.every((j) => now[j.name] && near(now[j.name], j.anchor));
+  }), `joints after bthigh = 0.4: ${JSON.stringify(await markers())} (MuJoCo: ${JSON.stringify(expected)})`);
+  const after = await markers();
+  check(!near(before.bshin, after.bshin) && !near(before.bfoot, after.bfoot) && near(before.fthigh, after.fthigh),
+    `bthigh moves bshin and bfoot only: ${JSON.stringify(before)} -> ${JSON.stringify(after)}`);
+  await page.locator("#pose-figure").screenshot({path: join(shots, "pose-halfcheetah.png")});
+  for (const [robot, joints] of [["hopper", 3], ["walker2d", 6]]) {
+    await page.locator("#pose-env label", {hasText: robot}).click();
+    check(await until(async () => Object.keys(await markers()).length === joints), `${robot}: ${Object.keys(await markers())}`);
+    await page.locator("#pose-figure").screenshot({path: join(shots, `pose-${robot}.png`)});
+  }
+
+  // The minimum of N critics sinks as N grows, as Elfving's approximation says.
+  const gapAt = async (n) => {
+    await page.fill("#critics-n input[type=number]", String(n));
+    await until(async () => (await page.locator("#critics-figure g[aria-label=line]").first().locator("path").count()) === n);
+    const note = page.locator("#critics-note");
+    return [Number(await note.getAttribute("data-gap")), Number(await note.getAttribute("data-predicted"))];
+  };
+  const [gap2, predicted2] = await gapAt(2);
+  const [gap20, predicted20] = await gapAt(20);
+  check(gap20 < gap2 && predicted20 < predicted2, `min of N critics: N=2 ${gap2} (Elfving ${predicted2}), N=20 ${gap20} (${predicted20})`);
+  // The exact expected minimum of 20 standard normals is −1.8675; Elfving's approximation 1.880.
+  check(Math.abs(-predicted20 - 1.8675) < 0.02, `Elfving's shift for N = 20: ${-predicted20} (exact 1.8675)`);
+  await page.locator("#critics-figure").screenshot({path: join(shots, "min-of-20-critics.png")});
   check(pageErrors.length === 0, `page errors: ${pageErrors}`);
 } finally {
   await browser.close();

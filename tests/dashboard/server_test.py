@@ -103,6 +103,18 @@ def main():
         status, err = get_json(port, "/api/curves?metric=normalized_score&run=nope")
         check(status == 400 and "sweep/n10-seed0" in err.get("valid", []), f"unknown run: {status} {err}")
 
+        # The pose figure's forward kinematics: hopper's thigh turned a quarter turn puts the knee
+        # level with the hip, 0.45 m (the thigh's length) away; bad joints and values are 400s.
+        status, view = get_json(port, "/api/pose?env=hopper&thigh_joint=-1.5707963267948966")
+        knee = {j["name"]: j["anchor"] for j in view.get("joints", [])}.get("leg_joint", [0, 0])
+        check(status == 200 and abs(knee[1] - 1.05) < 1e-9 and abs(abs(knee[0]) - 0.45) < 1e-9, f"hopper's knee: {knee}")
+        check([c["name"] for c in view["controls"]] == ["thigh_joint", "leg_joint", "foot_joint"], "hopper's joints")
+        for query, expected in [("env=hopper&thigh_joint=x", "not a finite number"), ("env=hopper&thigh_joint=nan", "not a finite"),
+                                ("env=hopper&knee=1", "unknown joint"), ("env=hopper&rootx=1", "unknown joint"),
+                                ("env=cheetah", "unknown environment"), ("", "no env")]:
+            status, err = get_json(port, "/api/pose?" + query)
+            check(status == 400 and expected in err.get("error", ""), f"/api/pose?{query}: {status} {err}")
+
         # Files: a run's own file served as it is; every way out is a 404 that says nothing.
         status, body = get(port, "/files/sweep/n10-seed0/summary.json")
         check(status == 200 and json.loads(body)["status"] == "finished", f"a run's file: {status}")

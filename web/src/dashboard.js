@@ -3,6 +3,7 @@
 // POLL_MS from the server's JSON API (src/dashboard/api.h).
 import * as Inputs from "@observablehq/inputs";
 import {curveFigure} from "./curve_figure.js";
+import {startMinCriticsFigure, startPoseFigure} from "./explainers.js";
 
 const POLL_MS = 2000;
 
@@ -191,6 +192,8 @@ function start() {
   });
   document.getElementById("table-controls").replaceChildren(filter);
   refresh();
+  startPoseFigure();
+  startMinCriticsFigure();
 }
 
 start();
