@@ -156,6 +156,7 @@ add_library(edac_engine STATIC
   src/dashboard/api.cpp
   src/dashboard/figure.cpp
   src/dashboard/pose.cpp
+  src/dashboard/rollout_view.cpp
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp

@@ -12,6 +12,8 @@
 #include "core/text.h"
 #include "dashboard/curves.h"
 #include "dashboard/pose.h"
+#include "dashboard/rollout_view.h"
+#include "io/state_file.h"
 #include "dashboard/run_files.h"
 #include "dashboard/run_index.h"
 
@@ -97,6 +99,46 @@ Response pose_response(const std::string& env_name, const std::map<std::string, 
   try {
     return {200, "application/json", dump(pose(env_name, values))};
   } catch (const Error& e) {  // an unknown env or joint
+    return error_response(400, e.what());
+  }
+}
+
+Response rollout_response(const std::string& root, const std::string& run_id, const std::string& checkpoint,
+                          const std::string& seed) {
+  const std::vector<IndexedRun> runs = find_runs(root);
+  const auto run = std::find_if(runs.begin(), runs.end(), [&](const IndexedRun& r) { return r.id == run_id; });
+  if (run == runs.end()) {
+    std::vector<std::string> ids;
+    for (const IndexedRun& r : runs) ids.push_back(r.id);
+    return error_response(400, "unknown run '" + printable(run_id) + "'", ids);
+  }
+  if (run->status.state == train::RunState::unreadable)
+    return error_response(400, run_id + " is unreadable: " + run->status.reason);
+  std::string name = checkpoint;
+  if (name.empty()) {
+    const std::vector<std::string> names = run_row(*run)["checkpoints"];
+    if (names.empty()) return error_response(404, run_id + " has no checkpoint yet");
+    const bool has_best = std::find(names.begin(), names.end(), "best.safetensors") != names.end();
+    name = has_best ? "best.safetensors" : names.back();  // step_%09d names sort by step
+  }
+  std::uint64_t episode_seed = 0;
+  if (!seed.empty()) {
+    long long value = -1;
+    try {
+      value = io::parse_integer(seed, "seed");
+    } catch (const Error&) {
+    }
+    if (value < 0) return error_response(400, "seed '" + printable(seed) + "' is not a whole number >= 0");
+    episode_seed = static_cast<std::uint64_t>(value);
+  }
+  // The same rule as /files/: a plain name of a regular file inside the run folder.
+  const auto path = name.find('/') == std::string::npos
+                        ? run_file_path(root, runs, (run_id == "." ? std::string() : run_id + "/") + "checkpoints/" + name)
+                        : std::nullopt;
+  if (!path) return error_response(404, "no checkpoint '" + printable(name) + "' in " + run_id);
+  try {
+    return {200, "application/json", dump(rollout_view(run->status, *path, episode_seed))};
+  } catch (const Error& e) {  // a checkpoint being written, or not a policy
     return error_response(400, e.what());
   }
 }

@@ -4,6 +4,7 @@
 //   GET /api/runs                           the runs table, and the metrics and group keys there are
 //   GET /api/curves?metric=M[&group_by=K][&run=ID...]   curve data (curves.h); no run: every run
 //   GET /api/pose?env=E[&JOINT=RADIANS...]  the robot posed by MuJoCo (pose.h)
+//   GET /api/rollout?run=ID[&checkpoint=NAME][&seed=S]  one episode of a checkpoint (rollout_view.h)
 //   GET /files/RUN_ID/FILE                  a file of a run (run_files.h), else 404
 #pragma once
 #include <map>
@@ -28,6 +29,11 @@ Response curves_response(const std::string& root, const std::string& metric, con
 // `angles`: joint name -> its value as text (radians). 400 for an unknown env or joint, or a
 // value that is not a finite number.
 Response pose_response(const std::string& env_name, const std::map<std::string, std::string>& angles);
+
+// `checkpoint`: a file name in the run's checkpoints/ (default best.safetensors, else the
+// newest). 400 for an unknown run or a bad seed, 404 for a checkpoint that is not there.
+Response rollout_response(const std::string& root, const std::string& run_id, const std::string& checkpoint,
+                          const std::string& seed);
 
 Response file_response(const std::string& root, const std::string& relative);
 

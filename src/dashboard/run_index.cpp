@@ -91,6 +91,13 @@ nlohmann::json run_row(const IndexedRun& run) {
   row["eta_s"] = number_or_null(s.eta_s());
   row["wall_s"] = number_or_null(s.wall_s);
   row["config"] = s.config_values;
+  // The policy files a rollout can start from (the rollout viewer's choice).
+  std::vector<std::string> checkpoints;
+  std::error_code ec;
+  for (fs::directory_iterator it(fs::path(run.dir) / "checkpoints", ec), end; !ec && it != end; it.increment(ec))
+    if (it->path().extension() == ".safetensors" && it->is_regular_file(ec)) checkpoints.push_back(it->path().filename().string());
+  std::sort(checkpoints.begin(), checkpoints.end());
+  row["checkpoints"] = checkpoints;
   return row;
 }
 

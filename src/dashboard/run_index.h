@@ -22,7 +22,8 @@ struct IndexedRun {
 std::vector<IndexedRun> find_runs(const std::string& root);
 
 // One row of the runs table: the columns by name (env, dataset, algorithm, num_critics, eta,
-// batch_size, reduction, seed, state, reason, updates, rate, ETA, scores) and every config key.
+// batch_size, reduction, seed, state, reason, updates, rate, ETA, scores), every config key, and
+// the names of its checkpoints.
 nlohmann::json run_row(const IndexedRun& run);
 
 }  // namespace edac::dashboard

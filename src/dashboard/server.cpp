@@ -92,6 +92,10 @@ Server::Server(const ServerOptions& options) : impl_(std::make_unique<Impl>()) {
       if (key != "env") angles[key] = value;
     reply(res, pose_response(req.get_param_value("env"), angles));
   });
+  s.http.Get("/api/rollout", [root](const httplib::Request& req, httplib::Response& res) {
+    reply(res, rollout_response(root, req.get_param_value("run"), req.get_param_value("checkpoint"),
+                                req.get_param_value("seed")));
+  });
   // Matched against the decoded path, so %2e%2e arrives here as "..", and is refused there.
   s.http.Get(R"(/files/(.*))", [root](const httplib::Request& req, httplib::Response& res) {
     reply(res, file_response(root, req.matches[1]));

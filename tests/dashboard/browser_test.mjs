@@ -53,12 +53,12 @@ try {
   page.on("pageerror", (e) => pageErrors.push(String(e)));
   await page.goto(`http://127.0.0.1:${port}/`);
   const rows = page.locator("table.runs tbody tr");
-  check(await until(async () => (await rows.count()) === 5), `runs table rows: ${await rows.count()} (want 5)`);
+  check(await until(async () => (await rows.count()) === 6), `runs table rows: ${await rows.count()} (want 6)`);
   const ids = await page.locator("table.runs tbody tr").evaluateAll((trs) => trs.map((tr) => tr.dataset.run));
-  check(JSON.stringify(ids) === JSON.stringify(["broken", "orphan", "sweep/n10-seed0", "sweep/n10-seed1", "sweep/n20-seed0"]), `rows ${ids}`);
+  check(JSON.stringify(ids) === JSON.stringify(["broken", "orphan", "sweep/n10-seed0", "sweep/n10-seed1", "sweep/n20-seed0", "trained"]), `rows ${ids}`);
   check((await page.locator('tr[data-run="broken"]').innerText()).includes("unreadable: "), "a damaged run shows as unreadable: reason");
   const dots = page.locator("#curve-figure g[aria-label=dot] circle");
-  check(await until(async () => (await dots.count()) === 4 + 4 + 2 + 1), `every run's points: ${await dots.count()} (want 11, orphan's 1)`);
+  check(await until(async () => (await dots.count()) === 4 + 4 + 2 + 1 + 2), `every run's points: ${await dots.count()} (want 13: orphan's 1, trained's 2)`);
   await page.screenshot({path: join(shots, "dashboard-all-runs.png"), fullPage: true});
 
   // Sorting by best score, high first (a second click), and filtering.
@@ -128,6 +128,21 @@ try {
   // The exact expected minimum of 20 standard normals is −1.8675; Elfving's approximation 1.880.
   check(Math.abs(-predicted20 - 1.8675) < 0.02, `Elfving's shift for N = 20: ${-predicted20} (exact 1.8675)`);
   await page.locator("#critics-figure").screenshot({path: join(shots, "min-of-20-critics.png")});
+
+  // The rollout viewer: the trained run's best checkpoint plays; scrubbing moves the robot.
+  await page.click("#rollout-go button");
+  const figure = page.locator("#rollout-figure");
+  check(await until(async () => (await figure.count()) === 1), "the rollout is drawn");
+  const torso = async () => (await page.locator("#rollout-figure g[aria-label=dot] title").allTextContents()).join("|");
+  const firstPose = await torso();
+  await page.click("#rollout-play button");
+  check(await until(async () => Number(await figure.getAttribute("data-step")) > 20), "play advances the steps");
+  await page.click("#rollout-play button");
+  await page.fill("#rollout-scrub input[type=number]", "500");
+  check(await until(async () => (await figure.getAttribute("data-step")) === "501" && (await torso()) !== firstPose), "scrubbing to step 501 moves the robot");
+  check((await page.locator("#rollout-note").innerText()).includes("Q min"), "the critics' Q is shown");
+  await page.locator("#rollout-figure").screenshot({path: join(shots, "rollout.png")});
+  await page.locator("#rollout-traces").screenshot({path: join(shots, "rollout-traces.png")});
   check(pageErrors.length === 0, `page errors: ${pageErrors}`);
 } finally {
   await browser.close();

@@ -4,6 +4,7 @@
     runs/sweep/n10-seed1   the same with seed 1 (scores 20, 30, 40, 50)
     runs/sweep/n20-seed0   num_critics 20, 2 of 4 epochs and a half-written third line; "running"
                            while a test holds the flock of its .lock, as `edac train` does
+    runs/trained           a real EDAC run (3 critics of width 32, 40 updates on 2000 random rows): checkpoints
     runs/broken            config.yaml that is not YAML: "unreadable: ..."
     runs/orphan            metrics.jsonl without config.yaml: "unreadable: ..."
     outside/secret.txt     a file beside the runs folder, never served
@@ -57,6 +58,13 @@ def make(edac, work):
         if finished:
             with open(os.path.join(d, "summary.json"), "w") as f:
                 json.dump({"status": "finished", "updates": len(scores) * UPDATES_PER_EPOCH}, f)
+    data = os.path.join(work, "data", "hc.hdf5")
+    subprocess.run([edac, "collect", "dataset", "halfcheetah", "random", "--size", "2000", "--seed", "1", "--out", data],
+                   check=True, capture_output=True)
+    subprocess.run([edac, "train", "--dataset", data, "--env_name", "halfcheetah-random-v2", "--num_critics", "3",
+                    "--hidden_dim", "32", "--num_epochs", "2", "--num_updates_on_epoch", "20", "--eval_every", "1",
+                    "--eval_episodes", "1", "--threads", "1", "--progress", "none", "--run_dir", os.path.join(runs, "trained")],
+                   check=True, capture_output=True)
     os.makedirs(os.path.join(runs, "broken"))
     with open(os.path.join(runs, "broken", "config.yaml"), "w") as f:
         f.write("num_critics: [unclosed\n")

@@ -62,7 +62,7 @@ def main():
         status, table = get_json(port, "/api/runs")
         check(status == 200, f"/api/runs status {status}")
         rows = {r["id"]: r for r in table["runs"]}
-        check(sorted(rows) == ["broken", "orphan", "sweep/n10-seed0", "sweep/n10-seed1", "sweep/n20-seed0"],
+        check(sorted(rows) == ["broken", "orphan", "sweep/n10-seed0", "sweep/n10-seed1", "sweep/n20-seed0", "trained"],
               f"runs found: {sorted(rows)} (the symlinked 'linked' must not be one)")
         check(rows["sweep/n10-seed0"]["state"] == "finished", f"finished run: {rows['sweep/n10-seed0']['state']}")
         check(rows["sweep/n10-seed0"]["num_critics"] == "10" and rows["sweep/n10-seed1"]["train_seed"] == "1",
@@ -114,6 +114,24 @@ def main():
                                 ("env=cheetah", "unknown environment"), ("", "no env")]:
             status, err = get_json(port, "/api/pose?" + query)
             check(status == 400 and expected in err.get("error", ""), f"/api/pose?{query}: {status} {err}")
+
+        # The rollout viewer: a real checkpoint's episode, a frame and a step per env step, the
+        # three critics' Q in order; the same seed gives the same episode; bad names refused.
+        status, ro = get_json(port, "/api/rollout?run=trained&seed=3")
+        check(status == 200 and ro["checkpoint"] == "best.safetensors" and ro["critics"] == 3 and ro["length"] == 1000
+              and len(ro["frames"]) == 1000 and len(ro["steps"]) == 1000, f"rollout: {status} {str(ro)[:200]}")
+        check(all(s["q_min"] <= s["q_mean"] <= s["q_max"] for s in ro["steps"]), "Q min <= mean <= max at every step")
+        check(abs(sum(s["reward"] for s in ro["steps"]) - ro["return"]) < 1e-6, "the rewards add up to the return")
+        check(len(ro["frames"][0]["geoms"]) == 4 * len(ro["geoms"]) and ro["frames"][0] != ro["frames"][-1], "frames move")
+        name = rows["trained"]["checkpoints"][-1]
+        status, again = get_json(port, f"/api/rollout?run=trained&seed=3&checkpoint={name}")
+        check(status == 200 and again["checkpoint"] == name, f"a named checkpoint: {status}")
+        check(get_json(port, "/api/rollout?run=trained&seed=3")[1] == ro, "the same seed rolls out the same episode")
+        for query, code in [("run=nope", 400), ("run=trained&seed=-1", 400), ("run=trained&seed=x", 400),
+                            ("run=trained&checkpoint=../config.yaml", 404), ("run=trained&checkpoint=nope.safetensors", 404),
+                            ("run=sweep/n10-seed0", 404), ("run=broken", 400)]:
+            status, err = get_json(port, "/api/rollout?" + query)
+            check(status == code and err.get("error"), f"/api/rollout?{query}: {status} {err}")
 
         # Files: a run's own file served as it is; every way out is a 404 that says nothing.
         status, body = get(port, "/files/sweep/n10-seed0/summary.json")

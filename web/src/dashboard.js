@@ -4,6 +4,7 @@
 import * as Inputs from "@observablehq/inputs";
 import {curveFigure} from "./curve_figure.js";
 import {startMinCriticsFigure, startPoseFigure} from "./explainers.js";
+import {startRolloutViewer} from "./rollout_viewer.js";
 
 const POLL_MS = 2000;
 
@@ -109,6 +110,8 @@ function renderTable() {
   document.getElementById("runs-table").replaceChildren(table, count);
 }
 
+const updateRolloutViewer = startRolloutViewer(() => state.runs);
+
 let controlsKey = "";
 function renderControls() {
   // Rebuilt only when the names change, so an open menu is not closed by a refresh.
@@ -175,6 +178,7 @@ async function refresh() {
     document.getElementById("updated").textContent = `updated ${new Date().toLocaleTimeString()}`;
     renderTable();
     renderControls();
+    updateRolloutViewer();
     await refreshCurves();
   } catch (error) {
     document.getElementById("updated").textContent = `cannot reach the server: ${error.message}`;
