@@ -69,6 +69,7 @@ configure_file(src/train/presets.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/pr
 find_package(yaml-cpp REQUIRED)    # Debian's libyaml-cpp-dev 0.7
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)   # Debian's libcpp-httplib-dev 0.11: the dashboard
+find_package(OpenGL REQUIRED COMPONENTS EGL)   # libegl-dev: edac render's headless context
 
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -174,9 +175,10 @@ set_property(SOURCE src/core/data_file.cpp APPEND PROPERTY COMPILE_DEFINITIONS
 
 add_executable(edac src/cli/main.cpp src/cli/common.cpp src/cli/stop_signals.cpp src/cli/bench_commands.cpp
   src/cli/env_commands.cpp src/cli/dataset_commands.cpp src/cli/collect_commands.cpp src/cli/train_commands.cpp
-  src/cli/policy_commands.cpp src/cli/dashboard_commands.cpp src/dashboard/server.cpp)
+  src/cli/policy_commands.cpp src/cli/dashboard_commands.cpp src/dashboard/server.cpp
+  src/render/gl_context.cpp src/render/video_writer.cpp src/render/episode_video.cpp)
 target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
-target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11 PkgConfig::HTTPLIB)
+target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11 PkgConfig::HTTPLIB OpenGL::EGL)
 
 # An application embedding a trained policy through the public API (edac/policy.h, edac/env.h).
 add_executable(run_policy examples/run_policy.cpp)
@@ -287,4 +289,7 @@ add_test(NAME dashboard_browser COMMAND node ${CMAKE_CURRENT_SOURCE_DIR}/tests/d
 add_test(NAME dashboard_bundle_current COMMAND /bin/sh -c
   "node build.mjs '${CMAKE_CURRENT_BINARY_DIR}/web-dist' && cmp dist/dashboard.js '${CMAKE_CURRENT_BINARY_DIR}/web-dist/dashboard.js' && cmp dist/plot.mjs '${CMAKE_CURRENT_BINARY_DIR}/web-dist/plot.mjs'"
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/web)
-set_tests_properties(dashboard_server dashboard_plot dashboard_browser dashboard_bundle_current PROPERTIES TIMEOUT 120)
+# edac render: MuJoCo's renderer on Mesa's surfaceless EGL, ffmpeg; ffprobe counts the frames.
+add_test(NAME render_video COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/dashboard/render_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/render_video)
+set_tests_properties(dashboard_server dashboard_plot dashboard_browser dashboard_bundle_current render_video PROPERTIES TIMEOUT 120)

@@ -43,6 +43,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
   libcpp-httplib-dev     # edac dashboard's HTTP server
   nodejs librsvg2-bin    # edac plot: the dashboard's figure code run by Node, PNG through rsvg-convert
+  libegl-dev libegl-mesa0 libgl1-mesa-dri ffmpeg   # edac render: headless EGL (software GL), video encoding
 )
 # The tests of the dashboard's page: Chromium driven by Playwright (web/node_modules, npm ci).
 if [ "$target" = all ]; then

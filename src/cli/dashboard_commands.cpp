@@ -1,4 +1,5 @@
-// edac dashboard and edac plot: seeing runs, in a browser or as a figure file.
+// edac dashboard, edac plot and edac render: seeing runs, in a browser, as a figure file, or as
+// a video of the policy.
 #include <atomic>
 #include <chrono>
 #include <filesystem>
@@ -16,6 +17,7 @@
 #include "dashboard/figure.h"
 #include "dashboard/run_index.h"
 #include "dashboard/server.h"
+#include "render/episode_video.h"
 
 namespace edac::cli {
 namespace {
@@ -81,6 +83,24 @@ int run_plot(const PlotArgs& a) {
   return 0;
 }
 
+struct RenderArgs {
+  render::VideoOptions video;
+  std::string policy;
+  bool best = false;
+};
+
+int run_render(RenderArgs a) {
+  a.video.policy_file = resolve_policy_file(a.policy, a.best);
+  const render::VideoResult r = render::write_episode_video(a.video);
+  std::cout << "edac render: wrote " << a.video.out << ": " << r.env << ", " << r.episodes.size()
+            << (r.episodes.size() == 1 ? " episode" : " episodes") << ", " << r.frames << " frames at " << r.fps
+            << " fps, " << a.video.width << "x" << a.video.height << " (from " << a.video.policy_file << ")\n";
+  for (std::size_t i = 0; i < r.episodes.size(); ++i)
+    std::cout << "  episode " << i + 1 << ": return " << r.episodes[i].episode_return << ", normalised score "
+              << r.episodes[i].normalized_score << ", " << r.episodes[i].length << " steps\n";
+  return 0;
+}
+
 }  // namespace
 
 void add_dashboard_commands(CLI::App& root, Commands& out) {
@@ -98,6 +118,18 @@ void add_dashboard_commands(CLI::App& root, Commands& out) {
   plot->add_option("--group-by", plot_args->group_by, "Config key whose runs share a line (mean ± std across them)");
   plot->add_option("--out", plot_args->out, "Figure file, .svg or .png")->capture_default_str();
   out.push_back({plot, [plot_args] { return run_plot(*plot_args); }});
+
+  auto render_args = std::make_shared<RenderArgs>();
+  CLI::App* render_cmd = root.add_subcommand("render", "Write a video of a policy's episodes (MuJoCo's renderer, headless; ffmpeg)");
+  render_cmd->add_option("policy", render_args->policy, "Run directory (newest checkpoint), checkpoint or actor file")->required();
+  render_cmd->add_flag("--best", render_args->best, "With a run directory: its best checkpoint");
+  render_cmd->add_option("--env", render_args->video.env, "Environment (default: the file's metadata)");
+  render_cmd->add_option("--out", render_args->video.out, "Video file, .mp4 or .gif")->required();
+  render_cmd->add_option("--episodes", render_args->video.episodes, "Episodes, one after another")->capture_default_str()->check(positive());
+  render_cmd->add_option("--width", render_args->video.width, "Width in pixels (even)")->capture_default_str()->check(CLI::Range(16, 4096));
+  render_cmd->add_option("--height", render_args->video.height, "Height in pixels (even)")->capture_default_str()->check(CLI::Range(16, 4096));
+  render_cmd->add_option("--seed", render_args->video.seed, "Seed (episode j is reset from it, as edac eval)")->capture_default_str();
+  out.push_back({render_cmd, [render_args] { return run_render(*render_args); }});
 }
 
 }  // namespace edac::cli

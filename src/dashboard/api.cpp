@@ -103,8 +103,8 @@ Response pose_response(const std::string& env_name, const std::map<std::string, 
   }
 }
 
-Response rollout_response(const std::string& root, const std::string& run_id, const std::string& checkpoint,
-                          const std::string& seed) {
+std::variant<RolloutTarget, Response> rollout_target(const std::string& root, const std::string& run_id,
+                                                     const std::string& checkpoint, const std::string& seed) {
   const std::vector<IndexedRun> runs = find_runs(root);
   const auto run = std::find_if(runs.begin(), runs.end(), [&](const IndexedRun& r) { return r.id == run_id; });
   if (run == runs.end()) {
@@ -121,7 +121,7 @@ Response rollout_response(const std::string& root, const std::string& run_id, co
     const bool has_best = std::find(names.begin(), names.end(), "best.safetensors") != names.end();
     name = has_best ? "best.safetensors" : names.back();  // step_%09d names sort by step
   }
-  std::uint64_t episode_seed = 0;
+  RolloutTarget target;
   if (!seed.empty()) {
     long long value = -1;
     try {
@@ -129,19 +129,31 @@ Response rollout_response(const std::string& root, const std::string& run_id, co
     } catch (const Error&) {
     }
     if (value < 0) return error_response(400, "seed '" + printable(seed) + "' is not a whole number >= 0");
-    episode_seed = static_cast<std::uint64_t>(value);
+    target.seed = static_cast<std::uint64_t>(value);
   }
   // The same rule as /files/: a plain name of a regular file inside the run folder.
   const auto path = name.find('/') == std::string::npos
                         ? run_file_path(root, runs, (run_id == "." ? std::string() : run_id + "/") + "checkpoints/" + name)
                         : std::nullopt;
   if (!path) return error_response(404, "no checkpoint '" + printable(name) + "' in " + run_id);
+  target.run = run->status;
+  target.checkpoint_path = *path;
+  return target;
+}
+
+Response rollout_response(const std::string& root, const std::string& run_id, const std::string& checkpoint,
+                          const std::string& seed) {
+  auto target = rollout_target(root, run_id, checkpoint, seed);
+  if (auto* error = std::get_if<Response>(&target)) return *error;
+  const RolloutTarget& t = std::get<RolloutTarget>(target);
   try {
-    return {200, "application/json", dump(rollout_view(run->status, *path, episode_seed))};
+    return {200, "application/json", dump(rollout_view(t.run, t.checkpoint_path, t.seed))};
   } catch (const Error& e) {  // a checkpoint being written, or not a policy
     return error_response(400, e.what());
   }
 }
+
+Response error_json(int status, const std::string& message) { return error_response(status, message); }
 
 Response file_response(const std::string& root, const std::string& relative) {
   const auto path = run_file_path(root, find_runs(root), relative);

@@ -7,9 +7,13 @@
 //   GET /api/rollout?run=ID[&checkpoint=NAME][&seed=S]  one episode of a checkpoint (rollout_view.h)
 //   GET /files/RUN_ID/FILE                  a file of a run (run_files.h), else 404
 #pragma once
+#include <cstdint>
 #include <map>
 #include <string>
+#include <variant>
 #include <vector>
+
+#include "train/run_status.h"
 
 namespace edac::dashboard {
 
@@ -34,6 +38,19 @@ Response pose_response(const std::string& env_name, const std::map<std::string, 
 // newest). 400 for an unknown run or a bad seed, 404 for a checkpoint that is not there.
 Response rollout_response(const std::string& root, const std::string& run_id, const std::string& checkpoint,
                           const std::string& seed);
+
+// What a rollout request names, checked as rollout_response checks it; or the error response.
+// The rollout viewer's video (server.cpp) plays the same episode from it.
+struct RolloutTarget {
+  train::RunStatus run;
+  std::string checkpoint_path;
+  std::uint64_t seed = 0;
+};
+std::variant<RolloutTarget, Response> rollout_target(const std::string& root, const std::string& run_id,
+                                                     const std::string& checkpoint, const std::string& seed);
+
+// {"error": message} with `status`: for the server's own routes.
+Response error_json(int status, const std::string& message);
 
 Response file_response(const std::string& root, const std::string& relative);
 

@@ -85,7 +85,8 @@ nlohmann::json rollout_view(const train::RunStatus& run, const std::string& chec
   std::optional<Critics> critics = load_critics(file, run.config, spec.obs_dim, spec.act_dim, q_note);
 
   nlohmann::json frames = nlohmann::json::array(), steps = nlohmann::json::array();
-  const env::EpisodeResult result = env::rollout(*env, policy, seed, [&](const env::StepRecord& r) {
+  // Episode 0 of the seed, as edac eval and edac render play it: the same episode in all three.
+  const env::EpisodeResult result = env::rollout(*env, policy, env::episode_seed(seed, 0), [&](const env::StepRecord& r) {
     const nlohmann::json view = side_view(*env);
     nlohmann::json geoms = nlohmann::json::array(), joints = nlohmann::json::array();
     for (const auto& g : view["geoms"])

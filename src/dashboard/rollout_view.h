@@ -15,7 +15,8 @@ namespace edac::dashboard {
 //  "frames": [{"geoms": [x1, z1, x2, z2, ...], "joints": [x, z, ...]}],   one per step
 //  "steps": [{"t", "reward", "q_min", "q_mean", "q_max"}],                  Q null when unknown
 //  "q_note": why there are no Q values, or ""}
-// The env is the run's (config.yaml's env_name). Throws edac::Error for a checkpoint that cannot
+// The episode is episode 0 of `seed`, the one `edac eval --seed S` and `edac render --seed S`
+// play first. The env is the run's (config.yaml's env_name). Throws edac::Error for a checkpoint that cannot
 // be read as a policy (actor file format, policy/actor_file.h).
 nlohmann::json rollout_view(const train::RunStatus& run, const std::string& checkpoint_path, std::uint64_t seed);
 

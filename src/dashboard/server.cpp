@@ -1,9 +1,11 @@
 #include "dashboard/server.h"
 
 #include <httplib.h>
+#include <stdlib.h>
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -13,6 +15,7 @@
 #include "core/data_file.h"
 #include "core/error.h"
 #include "dashboard/api.h"
+#include "render/episode_video.h"
 
 namespace edac::dashboard {
 
@@ -95,6 +98,35 @@ Server::Server(const ServerOptions& options) : impl_(std::make_unique<Impl>()) {
   s.http.Get("/api/rollout", [root](const httplib::Request& req, httplib::Response& res) {
     reply(res, rollout_response(root, req.get_param_value("run"), req.get_param_value("checkpoint"),
                                 req.get_param_value("seed")));
+  });
+  // The rollout viewer's video: the same episode rendered by MuJoCo (edac render's code) into a
+  // temporary file, never into the run.
+  s.http.Get("/api/rollout/video", [root](const httplib::Request& req, httplib::Response& res) {
+    auto target = rollout_target(root, req.get_param_value("run"), req.get_param_value("checkpoint"), req.get_param_value("seed"));
+    if (auto* error = std::get_if<Response>(&target)) return reply(res, *error);
+    const RolloutTarget& t = std::get<RolloutTarget>(target);
+    std::string folder = (std::filesystem::temp_directory_path() / "edac-video-XXXXXX").string();
+    if (!::mkdtemp(folder.data())) return reply(res, error_json(500, "cannot make a temporary folder"));
+    render::VideoOptions video;
+    video.policy_file = t.checkpoint_path;
+    video.env = t.run.config.env_name;
+    video.out = folder + "/rollout.mp4";
+    video.width = 480;
+    video.height = 320;
+    video.seed = t.seed;
+    Response answer;
+    try {
+      render::write_episode_video(video);
+      std::ifstream in(video.out, std::ios::binary);
+      std::ostringstream bytes;
+      bytes << in.rdbuf();
+      answer = {200, "video/mp4", bytes.str()};
+    } catch (const Error& e) {
+      answer = error_json(400, e.what());
+    }
+    std::error_code ec;
+    std::filesystem::remove_all(folder, ec);
+    reply(res, answer);
   });
   // Matched against the decoded path, so %2e%2e arrives here as "..", and is refused there.
   s.http.Get(R"(/files/(.*))", [root](const httplib::Request& req, httplib::Response& res) {

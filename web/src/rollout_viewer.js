@@ -91,7 +91,18 @@ export function startRolloutViewer(getRuns) {
       if (playing) requestAnimationFrame(tick);
     }]]);
     play.id = "rollout-play";
-    document.getElementById("rollout-player").replaceChildren(play, scrub);
+    // The same episode as a video, rendered by MuJoCo on the server (edac render's code).
+    const video = Inputs.button([["video of this rollout", () => {
+      const player = document.createElement("video");
+      player.controls = true;
+      player.autoplay = true;
+      player.width = 480;
+      player.src = `/api/rollout/video?${query}`;
+      document.getElementById("rollout-video").replaceChildren(player, Object.assign(document.createElement("p"),
+        {className: "note", textContent: "Rendering on the server (MuJoCo, software OpenGL): about 20 s for 1000 steps."}));
+    }]]);
+    video.id = "rollout-video-button";
+    document.getElementById("rollout-player").replaceChildren(play, scrub, video);
     draw();
   }
 

@@ -1,0 +1,22 @@
+// A headless OpenGL context for MuJoCo's renderer: EGL on Mesa's surfaceless platform, so it
+// works with no display and no GPU (llvmpipe renders in software), and uses a GPU's driver when
+// there is one.
+#pragma once
+
+namespace edac::render {
+
+class GlContext {
+ public:
+  // Creates the context and makes it current on this thread. Throws edac::Error naming the
+  // EGL step that failed and the Debian packages that provide it.
+  GlContext();
+  ~GlContext();
+  GlContext(const GlContext&) = delete;
+  GlContext& operator=(const GlContext&) = delete;
+
+ private:
+  void* display_ = nullptr;
+  void* context_ = nullptr;
+};
+
+}  // namespace edac::render
