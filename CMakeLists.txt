@@ -158,6 +158,8 @@ add_library(edac_engine STATIC
   src/dashboard/figure.cpp
   src/dashboard/pose.cpp
   src/dashboard/rollout_view.cpp
+  src/dashboard/checkpoint_critics.cpp
+  src/dashboard/critics_panel.cpp
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp

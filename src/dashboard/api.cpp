@@ -11,6 +11,7 @@
 
 #include "core/text.h"
 #include "dashboard/curves.h"
+#include "dashboard/critics_panel.h"
 #include "dashboard/pose.h"
 #include "dashboard/rollout_view.h"
 #include "io/state_file.h"
@@ -149,6 +150,26 @@ Response rollout_response(const std::string& root, const std::string& run_id, co
   try {
     return {200, "application/json", dump(rollout_view(t.run, t.checkpoint_path, t.seed))};
   } catch (const Error& e) {  // a checkpoint being written, or not a policy
+    return error_response(400, e.what());
+  }
+}
+
+Response critics_response(const std::string& root, const std::string& run_id, const std::string& checkpoint,
+                          const std::string& row, const std::string& dim) {
+  auto target = rollout_target(root, run_id, checkpoint, "");
+  if (auto* error = std::get_if<Response>(&target)) return *error;
+  const RolloutTarget& t = std::get<RolloutTarget>(target);
+  long long row_value = 0, dim_value = 0;
+  try {
+    if (!row.empty()) row_value = io::parse_integer(row, "row");
+    if (!dim.empty()) dim_value = io::parse_integer(dim, "dim");
+  } catch (const Error& e) {
+    return error_response(400, e.what());
+  }
+  try {
+    return {200, "application/json",
+            dump(critics_panel(t.run, t.checkpoint_path, row_value, static_cast<int>(std::clamp(dim_value, -1LL, 1LL << 20)), 41))};
+  } catch (const Error& e) {  // a bad row or dimension, no critics, the dataset not found
     return error_response(400, e.what());
   }
 }

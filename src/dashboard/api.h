@@ -5,6 +5,7 @@
 //   GET /api/curves?metric=M[&group_by=K][&run=ID...]   curve data (curves.h); no run: every run
 //   GET /api/pose?env=E[&JOINT=RADIANS...]  the robot posed by MuJoCo (pose.h)
 //   GET /api/rollout?run=ID[&checkpoint=NAME][&seed=S]  one episode of a checkpoint (rollout_view.h)
+//   GET /api/critics?run=ID[&checkpoint=NAME][&row=R][&dim=D]   every critic along one action dimension
 //   GET /files/RUN_ID/FILE                  a file of a run (run_files.h), else 404
 #pragma once
 #include <cstdint>
@@ -48,6 +49,11 @@ struct RolloutTarget {
 };
 std::variant<RolloutTarget, Response> rollout_target(const std::string& root, const std::string& run_id,
                                                      const std::string& checkpoint, const std::string& seed);
+
+// The critics panel (critics_panel.h) of a run's checkpoint: `row` and `dim` default to 0.
+// 400 for a bad number, row, dimension, or a checkpoint without critics.
+Response critics_response(const std::string& root, const std::string& run_id, const std::string& checkpoint,
+                          const std::string& row, const std::string& dim);
 
 // {"error": message} with `status`: for the server's own routes.
 Response error_json(int status, const std::string& message);

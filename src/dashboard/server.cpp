@@ -99,6 +99,10 @@ Server::Server(const ServerOptions& options) : impl_(std::make_unique<Impl>()) {
     reply(res, rollout_response(root, req.get_param_value("run"), req.get_param_value("checkpoint"),
                                 req.get_param_value("seed")));
   });
+  s.http.Get("/api/critics", [root](const httplib::Request& req, httplib::Response& res) {
+    reply(res, critics_response(root, req.get_param_value("run"), req.get_param_value("checkpoint"),
+                                req.get_param_value("row"), req.get_param_value("dim")));
+  });
   // The rollout viewer's video: the same episode rendered by MuJoCo (edac render's code) into a
   // temporary file, never into the run.
   s.http.Get("/api/rollout/video", [root](const httplib::Request& req, httplib::Response& res) {

@@ -128,6 +128,14 @@ try {
   // The exact expected minimum of 20 standard normals is −1.8675; Elfving's approximation 1.880.
   check(Math.abs(-predicted20 - 1.8675) < 0.02, `Elfving's shift for N = 20: ${-predicted20} (exact 1.8675)`);
   await page.locator("#critics-figure").screenshot({path: join(shots, "min-of-20-critics.png")});
+  // Its panel from the trained run's checkpoint: its 3 critics drawn at a dataset state.
+  await page.selectOption("#critics-run select", {label: "trained"});
+  await page.fill("#critics-row input", "5");
+  await page.fill("#critics-dim input", "2");
+  await page.click("#critics-go button");
+  const panelLines = page.locator("#critics-panel-figure g[aria-label=line]").first().locator("path");
+  check(await until(async () => (await panelLines.count()) === 3), `the checkpoint's critics: ${await panelLines.count()} lines (want 3)`);
+  await page.locator("#critics-panel-figure").screenshot({path: join(shots, "critics-of-a-checkpoint.png")});
 
   // The rollout viewer: the trained run's best checkpoint plays; scrubbing moves the robot.
   await page.click("#rollout-go button");

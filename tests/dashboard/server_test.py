@@ -133,6 +133,18 @@ def main():
             status, err = get_json(port, "/api/rollout?" + query)
             check(status == code and err.get("error"), f"/api/rollout?{query}: {status} {err}")
 
+        # The critics panel: each critic along action dimension 2 at dataset row 5, the dataset's
+        # own action among the points, min and mean from the critics' values.
+        status, cp = get_json(port, "/api/critics?run=trained&row=5&dim=2")
+        pts = cp.get("points", [])
+        check(status == 200 and cp["critics"] == 3 and len(pts) == 42 and any(p["action"] == cp["dataset_action"] for p in pts),
+              f"critics panel: {status} {str(cp)[:200]}")
+        check(all(p["min"] == min(p["q"]) and abs(p["mean"] - sum(p["q"]) / 3) < 1e-12 for p in pts), "min and mean of the critics")
+        for query, expected in [("run=trained&row=99999", "not in the dataset"), ("run=trained&dim=6", "not one of"),
+                                ("run=trained&row=x", "not an integer"), ("run=nope", "unknown run")]:
+            status, err = get_json(port, "/api/critics?" + query)
+            check(status == 400 and expected in err.get("error", ""), f"/api/critics?{query}: {status} {err}")
+
         # Files: a run's own file served as it is; every way out is a 404 that says nothing.
         status, body = get(port, "/files/sweep/n10-seed0/summary.json")
         check(status == 200 and json.loads(body)["status"] == "finished", f"a run's file: {status}")

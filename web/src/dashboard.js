@@ -5,6 +5,7 @@ import * as Inputs from "@observablehq/inputs";
 import {curveFigure} from "./curve_figure.js";
 import {startMinCriticsFigure, startPoseFigure} from "./explainers.js";
 import {startRolloutViewer} from "./rollout_viewer.js";
+import {startCriticsPanel} from "./critics_panel.js";
 
 const POLL_MS = 2000;
 
@@ -111,6 +112,7 @@ function renderTable() {
 }
 
 const updateRolloutViewer = startRolloutViewer(() => state.runs);
+const updateCriticsPanel = startCriticsPanel(() => state.runs);
 
 let controlsKey = "";
 function renderControls() {
@@ -179,6 +181,7 @@ async function refresh() {
     renderTable();
     renderControls();
     updateRolloutViewer();
+    updateCriticsPanel();
     await refreshCurves();
   } catch (error) {
     document.getElementById("updated").textContent = `cannot reach the server: ${error.message}`;
