@@ -12,7 +12,7 @@ const POLL_MS = 2000;
 const COLUMNS = [
   {key: "id", label: "run"},
   {key: "env_name", label: "env"},
-  {key: "dataset", label: "dataset"},
+  {key: "dataset", label: "dataset", text: (r) => (r.dataset || "").split("/").pop()},  // the file's name; its path on hover
   {key: "algorithm", label: "algorithm"},
   {key: "num_critics", label: "N", num: true},
   {key: "eta", label: "η", num: true},
@@ -102,7 +102,9 @@ function renderTable() {
         let text = c.text ? c.text(run) : String(run[c.key] ?? "");
         if (c.key === "state" && run.reason) text += `: ${run.reason}`;
         const cls = [c.num ? "num" : "", c.key === "state" ? `state state-${run.state}` : ""].join(" ").trim();
-        return element("td", cls ? {text, class: cls} : {text});
+        const attributes = cls ? {text, class: cls} : {text};
+        if (c.key === "dataset" && run.dataset) attributes.title = run.dataset;
+        return element("td", attributes);
       }),
     ]);
   });
