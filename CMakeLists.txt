@@ -151,6 +151,13 @@ add_library(edac_engine STATIC
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp
+  src/sweep/spec.cpp
+  src/sweep/sweep_dir.cpp
+  src/sweep/local.cpp
+  src/sweep/slurm.cpp
+  src/sweep/status.cpp
+  src/sweep/published_scores.cpp
+  src/sweep/report.cpp
 )
 target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(edac_engine SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
@@ -165,7 +172,7 @@ set_property(SOURCE src/core/data_file.cpp APPEND PROPERTY COMPILE_DEFINITIONS
 
 add_executable(edac src/cli/main.cpp src/cli/common.cpp src/cli/stop_signals.cpp src/cli/bench_commands.cpp
   src/cli/env_commands.cpp src/cli/dataset_commands.cpp src/cli/collect_commands.cpp src/cli/train_commands.cpp
-  src/cli/policy_commands.cpp)
+  src/cli/policy_commands.cpp src/cli/sweep_commands.cpp)
 target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11)
 

@@ -22,5 +22,6 @@ void add_train_commands(CLI::App& root, Commands& out);    // train
 void add_policy_commands(CLI::App& root, Commands& out);   // act, export, eval
 void add_dataset_commands(CLI::App& root, Commands& out);  // dataset info / validate
 void add_env_commands(CLI::App& root, Commands& out);      // env list / info / run
+void add_sweep_commands(CLI::App& root, Commands& out);    // sweep (status / cancel), report
 
 }  // namespace edac::cli

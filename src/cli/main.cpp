@@ -17,6 +17,7 @@ using AddCommandGroup = void (*)(CLI::App& root, edac::cli::Commands& out);
 constexpr AddCommandGroup command_groups[] = {
     edac::cli::add_bench_commands,  edac::cli::add_collect_commands, edac::cli::add_train_commands,
     edac::cli::add_policy_commands, edac::cli::add_dataset_commands, edac::cli::add_env_commands,
+    edac::cli::add_sweep_commands,
 };
 
 // A misspelt command ("edac trian", "edac collect dataest") is named with the nearest command,

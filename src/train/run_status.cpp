@@ -97,6 +97,7 @@ void read_progress(const fs::path& dir, RunStatus& s) {
     const double score = number_at(row, "normalized_score");
     if (std::isfinite(score)) {
       ++s.evaluations;
+      s.curve.push_back({s.epochs_done, s.updates_done, score});
       s.last_score = score;
       if (!(score <= s.best_score)) {  // the first score, or a higher one
         s.best_score = score;

@@ -21,6 +21,13 @@ enum class RunState {
 };
 const char* run_state_name(RunState state);
 
+// One evaluation of a run (a metrics.jsonl row with a normalised score).
+struct Evaluation {
+  int epoch = 0;
+  long long updates = 0;
+  double score = NAN;
+};
+
 struct RunStatus {
   std::string dir;
   RunState state = RunState::not_started;
@@ -33,6 +40,7 @@ struct RunStatus {
   int evaluations = 0;
   double last_score = NAN, best_score = NAN;
   int best_epoch = 0;
+  std::vector<Evaluation> curve;  // every evaluation so far, in order (reports, figures)
   double updates_per_s = NAN;  // of the newest epoch
   double wall_s = NAN;         // training time so far
   // Seconds left at the newest epoch's rate, for a run still going; NAN otherwise.

@@ -1,0 +1,220 @@
+// edac sweep: a grid of runs from a sweep file, trained by a local process pool or a Slurm job
+// array; edac sweep status / cancel; edac report: paper-style tables and figure data.
+#include <signal.h>
+#include <unistd.h>
+
+#include <climits>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "cli/command.h"
+#include "cli/stop_signals.h"
+#include "core/error.h"
+#include "core/thread_pool.h"
+#include "sweep/local.h"
+#include "sweep/report.h"
+#include "sweep/slurm.h"
+#include "sweep/status.h"
+#include "train/dataset.h"
+#include "train/run_status.h"
+
+namespace edac::cli {
+namespace {
+namespace fs = std::filesystem;
+
+std::string own_executable() {
+  char buffer[PATH_MAX];
+  const ssize_t n = ::readlink("/proc/self/exe", buffer, sizeof buffer - 1);
+  if (n <= 0) throw Error("cannot find the edac executable (/proc/self/exe)");
+  return std::string(buffer, static_cast<std::size_t>(n));
+}
+
+void say(const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); }
+
+struct SweepArgs {
+  std::string file, dir, backend = "local";
+  int jobs = 0;
+  bool dry_run = false;
+};
+
+// Machine limits of the local backend: a run's threads and memory must fit this machine.
+void check_local_resources(const sweep::Resources& r) {
+  const int cores = available_cores();
+  if (r.cpus_per_run > cores)
+    throw Error("resources.cpus_per_run = " + std::to_string(r.cpus_per_run) + " is more than this machine's " +
+                std::to_string(cores) + " cores");
+  const double machine_mb =
+      static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+  if (static_cast<double>(r.mem_mb) > machine_mb)
+    throw Error("resources.mem = " + r.mem_text + " is more than this machine's " +
+                std::to_string(static_cast<long long>(machine_mb)) + " MiB");
+}
+
+int run_sweep(const SweepArgs& a) {
+  if (a.file.empty()) throw Error("edac sweep: give a sweep file (edac sweep SWEEP.yaml), or a subcommand (status, cancel)");
+  const sweep::SweepSpec spec = sweep::load_sweep(a.file);
+  const std::string dir = a.dir.empty() ? sweep::default_sweep_dir(spec) : a.dir;
+  // Every dataset is found before anything is written or submitted; a dry run lists the missing.
+  std::vector<std::string> missing;
+  for (const sweep::Cell& cell : spec.cells) {
+    try {
+      train::resolve_dataset_path(cell.config);
+    } catch (const Error& e) {
+      missing.push_back("cell " + std::to_string(cell.index) + " (" + cell.label + "): " + e.what());
+    }
+  }
+  if (a.dry_run) {
+    std::printf("%s: %zu runs into %s\n", spec.path.c_str(), spec.cells.size(), dir.c_str());
+    for (const sweep::Cell& cell : spec.cells)
+      std::printf("  %3d  %s  %s\n", cell.index, cell.id.c_str(), cell.label.c_str());
+    for (const std::string& m : missing) std::printf("dataset missing: %s\n", m.c_str());
+    return 0;
+  }
+  if (!missing.empty()) throw Error(missing.front() + (missing.size() > 1 ? " (and " + std::to_string(missing.size() - 1) + " more cells)" : ""));
+  if (a.backend == "local") check_local_resources(spec.resources);
+  else sweep::check_slurm_resources(spec.resources);
+  sweep::check_existing_runs(spec, dir);
+  const sweep::Manifest manifest = sweep::write_sweep_dir(spec, dir);
+
+  if (a.backend == "slurm") {
+    const sweep::SlurmSubmission sub = sweep::submit_slurm(manifest, own_executable(), a.jobs);
+    for (const std::string& line : sub.skipped) say(line);
+    if (sub.job_id.empty()) {
+      std::printf("nothing to submit: all %zu runs are finished, running or queued (edac sweep status %s)\n",
+                  manifest.runs.size(), manifest.dir.c_str());
+    } else {
+      std::printf("submitted job array %s: %zu of %zu runs (edac sweep status %s)\n", sub.job_id.c_str(),
+                  sub.runs.size(), manifest.runs.size(), manifest.dir.c_str());
+    }
+    return 0;
+  }
+  take_stop_signals_on_own_thread();
+  sweep::LocalOptions options;
+  options.edac_binary = own_executable();
+  options.jobs = a.jobs > 0 ? a.jobs : std::max(1, available_cores() / spec.resources.cpus_per_run);
+  options.stop_requested = [] { return stop_signal() != 0; };
+  options.message = say;
+  const sweep::LocalResult r = sweep::run_local(manifest, options);
+  std::printf("%s: %d finished, %d interrupted, %d failed, %d running elsewhere (edac sweep status %s)\n",
+              manifest.dir.c_str(), r.finished, r.interrupted, r.failed, r.elsewhere, manifest.dir.c_str());
+  if (r.interrupted > 0 && stop_signal() != 0) return 128 + stop_signal();
+  return r.failed > 0 ? 1 : 0;
+}
+
+int run_status(const std::string& dir, bool json) {
+  const auto rows = sweep::sweep_status(sweep::read_manifest(dir));
+  if (json) std::cout << sweep::status_json(rows).dump(2) << "\n";
+  else std::cout << sweep::status_table(rows);
+  return 0;
+}
+
+int run_cancel(const std::string& dir) {
+  const sweep::Manifest m = sweep::read_manifest(dir);
+  const auto cancelled = sweep::cancel_slurm(m);
+  for (const std::string& job : cancelled) std::printf("scancel %s\n", job.c_str());
+  // A local pool passes SIGINT on to its runs once; runs of no pool get it directly.
+  if (const int pool = train::run_lock_holder(m.dir); pool != 0) {
+    if (::kill(pool, SIGINT) != 0) throw Error("cannot signal the sweep's pool (pid " + std::to_string(pool) + ")");
+    std::printf("stopping the local pool (pid %d): its runs checkpoint and stop\n", pool);
+    return 0;
+  }
+  int signalled = 0;
+  if (cancelled.empty())
+    for (const auto& run : m.runs)
+      if (const int pid = train::run_lock_holder(run.run_dir); pid != 0 && ::kill(pid, SIGINT) == 0) {
+        std::printf("%s: SIGINT to pid %d (it checkpoints and stops)\n", run.id.c_str(), pid);
+        ++signalled;
+      }
+  if (cancelled.empty() && signalled == 0) std::printf("%s: nothing is running or queued\n", m.dir.c_str());
+  return 0;
+}
+
+struct TaskArgs {
+  std::string dir, tasks;
+  int index = -1;
+};
+
+int run_task(const TaskArgs& a) {
+  train::TrainHooks hooks;
+  hooks.stop_requested = [] { return stop_signal() != 0; };
+  hooks.message = say;
+  take_stop_signals_on_own_thread();
+  const train::TrainResult r = sweep::run_task(a.dir, a.tasks, a.index, hooks);
+  say(r.run_dir + ": " + r.status);
+  if (r.status == "interrupted") {
+    sweep::requeue_if_out_of_time(say);
+    return 128 + stop_signal();
+  }
+  return 0;
+}
+
+struct ReportArgs {
+  std::vector<std::string> inputs;
+  std::string out = "report", group_by, formats = "md,csv,html";
+  int last_k = 5;
+};
+
+int run_report(const ReportArgs& a) {
+  sweep::ReportOptions o;
+  o.out_dir = a.out;
+  o.group_by = a.group_by;
+  o.last_k = a.last_k;
+  o.formats = a.formats;
+  const sweep::ReportResult r = sweep::write_report(a.inputs, o);
+  std::cout << r.markdown;
+  for (const std::string& f : r.files) say("wrote " + f);
+  return 0;
+}
+
+}  // namespace
+
+void add_sweep_commands(CLI::App& root, Commands& out) {
+  auto a = std::make_shared<SweepArgs>();
+  CLI::App* cmd = root.add_subcommand("sweep", "A grid of training runs from a sweep file, locally or on Slurm");
+  cmd->require_subcommand(0, 1);
+  cmd->add_option("file", a->file, "Sweep file (YAML: preset/config/base, grid, runs, resources)");
+  cmd->add_option("--backend", a->backend, "local (a process pool) or slurm (one sbatch job array)")
+      ->check(CLI::IsMember({"local", "slurm"}));
+  cmd->add_option("--jobs", a->jobs, "Runs at once (local: default cores / cpus_per_run; slurm: the array's %limit)")
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--dir", a->dir, "Sweep directory (default runs/<name>)");
+  cmd->add_flag("--dry-run", a->dry_run, "Expand and validate every cell, list the runs, write nothing");
+  cmd->footer("Re-running the same command resumes interrupted runs and skips finished ones.\n"
+              "Ctrl-C (local) checkpoints every run and stops. See docs/sweeps.md.");
+
+  auto status_dir = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  CLI::App* status = cmd->add_subcommand("status", "State, progress, scores and ETA of each run of a sweep");
+  status->add_option("dir", *status_dir, "Sweep directory")->required();
+  status->add_flag("--json", *json, "One JSON array");
+  out.push_back({status, [status_dir, json] { return run_status(*status_dir, *json); }});
+
+  auto cancel_dir = std::make_shared<std::string>();
+  CLI::App* cancel = cmd->add_subcommand("cancel", "Stop a sweep: scancel its Slurm jobs, SIGINT its local runs");
+  cancel->add_option("dir", *cancel_dir, "Sweep directory")->required();
+  out.push_back({cancel, [cancel_dir] { return run_cancel(*cancel_dir); }});
+
+  auto t = std::make_shared<TaskArgs>();
+  CLI::App* task = cmd->add_subcommand("task", "One Slurm array task (written into the batch script)");
+  task->group("");  // internal: not listed in --help
+  task->add_option("dir", t->dir, "Sweep directory")->required();
+  task->add_option("--tasks", t->tasks, "The submission's task list")->required();
+  task->add_option("--index", t->index, "The array task id")->required();
+  out.push_back({task, [t] { return run_task(*t); }});
+
+  // After its subcommands: `edac sweep status DIR` parses `sweep` too, and the first parsed runs.
+  out.push_back({cmd, [a] { return run_sweep(*a); }});
+
+  auto r = std::make_shared<ReportArgs>();
+  CLI::App* report = root.add_subcommand("report", "Tables of normalised scores (and figure data) from sweeps or runs");
+  report->add_option("inputs", r->inputs, "Sweep directories and/or run directories")->required();
+  report->add_option("--out", r->out, "Output directory (default report)");
+  report->add_option("--group-by", r->group_by, "Config key of the columns (default: the algorithm, or what varies)");
+  report->add_option("--format", r->formats, "Comma-separated: md, csv, html (default all)");
+  report->add_option("--last-k", r->last_k, "The mean of the last K evaluations (default 5)")->check(CLI::Range(1, 100000));
+  out.push_back({report, [r] { return run_report(*r); }});
+}
+
+}  // namespace edac::cli

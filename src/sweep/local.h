@@ -1,0 +1,30 @@
+// The local backend: a bounded pool of `edac train` processes (the edac binary running itself),
+// one per unfinished run, each in its own process group with its output in logs/<id>.log.
+// A stop request (Ctrl-C) is passed to every run once, as SIGINT, so each checkpoints and
+// stops; the same command later resumes them. One pool per sweep directory at a time (a lock
+// on the sweep directory, which `edac sweep cancel` finds).
+#pragma once
+#include <functional>
+#include <string>
+
+#include "sweep/sweep_dir.h"
+
+namespace edac::sweep {
+
+struct LocalOptions {
+  std::string edac_binary;  // absolute path of the edac executable
+  int jobs = 1;             // at most this many runs at once
+  std::function<bool()> stop_requested;
+  std::function<void(const std::string&)> message;
+};
+
+struct LocalResult {
+  int finished = 0;     // finished now or before
+  int interrupted = 0;  // stopped by a stop request (resume with the same command)
+  int failed = 0;       // exited with an error, or failed / unreadable before
+  int elsewhere = 0;    // running in another process
+};
+
+LocalResult run_local(const Manifest& manifest, const LocalOptions& options);
+
+}  // namespace edac::sweep

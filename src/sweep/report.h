@@ -1,0 +1,30 @@
+// `edac report`: a sweep's (or any runs') normalised scores as CORL and the paper report them,
+// one row per task and one column per value of a config key (the algorithm by default):
+// "last" (the final evaluation), "best" (each seed's best), the mean of the last K
+// evaluations, each as mean ± std over seeds with the seeds and updates behind it, beside the
+// paper's and CORL's published numbers. It also writes the data of the figures (learning
+// curves per group with mean ± std across seeds; final score against num_critics, eta and
+// batch_size) as JSON and CSV for the project's plotting path to draw.
+#pragma once
+#include <string>
+#include <vector>
+
+namespace edac::sweep {
+
+struct ReportOptions {
+  std::string out_dir = "report";
+  std::string group_by;          // a config key; empty: algorithm, or the one key that varies
+  int last_k = 5;
+  std::string formats = "md,csv,html";
+};
+
+struct ReportResult {
+  std::string markdown;            // the tables, as report.md holds them
+  std::vector<std::string> files;  // everything written
+};
+
+// `inputs`: sweep directories (manifest.json) and run directories (config.yaml). Runs never
+// started are left out with a note. Throws edac::Error naming a bad input or key.
+ReportResult write_report(const std::vector<std::string>& inputs, const ReportOptions& options);
+
+}  // namespace edac::sweep

@@ -1,0 +1,53 @@
+// The Slurm backend. edac does not schedule: it writes one batch script per submission, a job
+// array with one task per unfinished run (CPUs, memory, time, partition, account and qos from
+// the sweep file; --requeue; --signal=B:TERM@120), and hands it to sbatch. Each task runs
+// `edac sweep task`, which looks at its run when it starts (new, interrupted, finished) and
+// trains it in that process, so that Slurm's TERM (time limit, preemption, scontrol requeue)
+// reaches the training loop exactly once and it checkpoints. A task stopped by its time
+// limit requeues itself; Slurm requeues preempted and requeued ones.
+#pragma once
+#include <map>
+#include <string>
+#include <vector>
+
+#include "sweep/sweep_dir.h"
+#include "train/train.h"
+
+namespace edac::sweep {
+
+// sbatch, sinfo and the partition's limits, checked before anything is written: sbatch missing
+// from PATH, a cpus_per_run / mem / time above what the cluster's nodes or partition allow.
+void check_slurm_resources(const Resources& resources);
+
+// The batch script of one submission (the task list file holds one run id per line).
+std::string batch_script(const Manifest& m, const std::string& edac_binary, const std::string& tasks_file,
+                         int tasks, int max_parallel);
+
+struct SlurmSubmission {
+  std::string job_id;            // empty: nothing to submit
+  std::vector<std::string> runs; // the run ids, in task order
+  std::vector<std::string> skipped;  // "id: finished", "id: queued as job 12_3", ...
+};
+
+// Submits the unfinished runs that are neither running nor already queued by an earlier
+// submission of this sweep. `max_parallel` > 0 limits the array's running tasks (%K).
+// `check_script` runs `sbatch --test-only` on a copy in a temporary file first.
+SlurmSubmission submit_slurm(const Manifest& m, const std::string& edac_binary, int max_parallel);
+
+// The newest Slurm state of each run this sweep submitted, from squeue (queued, running) and
+// sacct where accounting is enabled: run id -> "PENDING 12_3", "RUNNING 12_3", "COMPLETED 12_3".
+std::map<std::string, std::string> slurm_states(const Manifest& m);
+
+// scancel of this sweep's jobs still queued or running. Returns the job ids cancelled.
+std::vector<std::string> cancel_slurm(const Manifest& m);
+
+// What `edac sweep task` runs: line `index` (0-based, $SLURM_ARRAY_TASK_ID) of `tasks_file`,
+// planned and trained in this process. A run finished or running elsewhere does nothing.
+train::TrainResult run_task(const std::string& sweep_dir, const std::string& tasks_file, int index,
+                            const train::TrainHooks& hooks);
+
+// After an interrupted task: under Slurm with under 3 minutes of its time limit left (the
+// --signal warning), `scontrol requeue` of this task so that it continues.
+void requeue_if_out_of_time(const std::function<void(const std::string&)>& message);
+
+}  // namespace edac::sweep
