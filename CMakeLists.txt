@@ -269,3 +269,9 @@ endforeach()
 # edac collect train stopped at random moments and resumed, or extended: the same bytes.
 add_test(NAME collect_resume COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/collect_resume_test.py
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/collect_resume)
+# edac sweep on a one-node Slurm cluster (scripts/slurm_cluster.sh, started and stopped by the
+# test; Slurm's packages installed by scripts/setup.sh --slurm when missing): a job array of 4
+# runs, one requeued mid-run, bit-identical to the local backend; re-submission submits nothing.
+add_test(NAME sweep_slurm COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_slurm_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm)
+set_tests_properties(sweep_slurm PROPERTIES TIMEOUT 400)

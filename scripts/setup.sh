@@ -3,21 +3,25 @@
 # configures and builds. Run as root on Debian 12, or with sudo. Quiet: apt's and the build's
 # output go to build/logs/, with one line each here (and the log's end if a step fails).
 #   scripts/setup.sh                 release build of the edac command in build/
-#   scripts/setup.sh --all           every target (the tests too): what scripts/test.sh builds
+#   scripts/setup.sh --all           every target (the tests too): what scripts/test.sh builds,
+#                                    and the Slurm packages of the Slurm test
+#   scripts/setup.sh --slurm         also Slurm and munge (scripts/slurm_cluster.sh, edac sweep --backend slurm)
 #   scripts/setup.sh --with-torch    also Debian's PyTorch and OpenBLAS, for bench/side_by_side.sh
 #   scripts/setup.sh --no-build      packages only
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 with_torch=0
+with_slurm=0
 build=1
 target=edac
 for arg in "$@"; do
   case "$arg" in
     --with-torch) with_torch=1 ;;
     --no-build) build=0 ;;
-    --all) target=all ;;
-    *) echo "setup.sh: unknown option '$arg' (known: --all, --with-torch, --no-build)" >&2; exit 2 ;;
+    --all) target=all; with_slurm=1 ;;
+    --slurm) with_slurm=1 ;;
+    *) echo "setup.sh: unknown option '$arg' (known: --all, --slurm, --with-torch, --no-build)" >&2; exit 2 ;;
   esac
 done
 mkdir -p build/logs
@@ -43,6 +47,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libyaml-cpp-dev
 )
 [ "$with_torch" = 1 ] && packages+=(python3-torch python3-numpy libopenblas0-pthread)
+[ "$with_slurm" = 1 ] && packages+=(slurmctld slurmd slurm-client munge)
 
 missing=()
 for p in "${packages[@]}"; do

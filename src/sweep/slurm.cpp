@@ -139,20 +139,28 @@ std::map<std::string, std::string> task_runs(const std::vector<SubmittedJob>& jo
   return out;
 }
 
-// squeue's view of the sweep's tasks: "12_3" -> "PENDING". An array's pending tasks are
-// listed one per line with -r.
+// squeue's view of the sweep's tasks, ended ones included while slurmctld remembers them
+// (MinJobAge): "12_3" -> "PENDING". An array's pending tasks are listed one per line with -r.
 std::map<std::string, std::string> queued_tasks(const std::vector<SubmittedJob>& jobs) {
   std::map<std::string, std::string> out;
   if (jobs.empty() || !on_path("squeue")) return out;
   std::string ids;
   for (const SubmittedJob& j : jobs) ids += (ids.empty() ? "" : ",") + j.job_id;
-  const CommandResult r = run_command({"squeue", "-h", "-r", "-j", ids, "-o", "%i|%T"});
+  const CommandResult r = run_command({"squeue", "-h", "-r", "-t", "all", "-j", ids, "-o", "%i|%T"});
   std::stringstream in(r.output);
   for (std::string line; std::getline(in, line);) {
     const std::size_t bar = line.find('|');
     if (bar != std::string::npos) out[line.substr(0, bar)] = trimmed(line.substr(bar + 1));
   }
   return out;
+}
+
+// States in which a task will still run (or runs now): its run must not be submitted again.
+bool active_state(const std::string& state) {
+  static const std::set<std::string> active{"PENDING",   "RUNNING",      "CONFIGURING", "COMPLETING", "REQUEUED",
+                                            "REQUEUE_HOLD", "REQUEUE_FED", "SUSPENDED",  "RESIZING",   "SIGNALING",
+                                            "STAGE_OUT", "RESV_DEL_HOLD", "STOPPED"};
+  return active.count(state) > 0;
 }
 
 }  // namespace
@@ -225,12 +233,14 @@ SlurmSubmission submit_slurm(const Manifest& m, const std::string& edac_binary, 
   const auto jobs = submitted_jobs(m);
   const auto runs_of_task = task_runs(jobs);
   std::map<std::string, std::string> queued;  // run id -> task
-  for (const auto& [task, state] : queued_tasks(jobs))
-    if (const auto it = runs_of_task.find(task); it != runs_of_task.end()) queued[it->second] = task + " " + state;
+  const auto tasks = queued_tasks(jobs);
+  for (const auto& [task, state] : tasks)
+    if (const auto it = runs_of_task.find(task); active_state(state) && it != runs_of_task.end())
+      queued[it->second] = task + " " + state;
   // An array's tasks that have not started are listed as "12_[1-3]" by some squeue versions
   // even with -r; such a job's runs all count as queued.
-  for (const auto& [task, state] : queued_tasks(jobs))
-    if (task.find('[') != std::string::npos)
+  for (const auto& [task, state] : tasks)
+    if (task.find('[') != std::string::npos && active_state(state))
       for (const SubmittedJob& j : jobs)
         if (task.rfind(j.job_id + "_", 0) == 0)
           for (const std::string& id : j.runs) queued.emplace(id, task + " " + state);
@@ -313,7 +323,8 @@ std::vector<std::string> cancel_slurm(const Manifest& m) {
   std::vector<std::string> cancelled;
   const auto jobs = submitted_jobs(m);
   std::set<std::string> live;
-  for (const auto& [task, state] : queued_tasks(jobs)) live.insert(task.substr(0, task.find('_')));
+  for (const auto& [task, state] : queued_tasks(jobs))
+    if (active_state(state)) live.insert(task.substr(0, task.find('_')));
   for (const std::string& id : live) {
     const CommandResult r = run_command({"scancel", id});
     if (r.exit_code != 0) throw Error("scancel " + id + " failed: " + trimmed(r.output));

@@ -126,8 +126,8 @@ Resources read_resources(const YAML::Node& node, const std::string& file) {
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used != value.size() || n < 1 || n > 4096)
-        throw Error(at + ": resources.cpus_per_run = '" + printable(value) + "' must be a whole number in [1, 4096]");
+      if (used != value.size() || n < 1 || n > 1024)
+        throw Error(at + ": resources.cpus_per_run = '" + printable(value) + "' must be a whole number in [1, 1024]");
       r.cpus_per_run = static_cast<int>(n);
     } else if (key == "mem") {
       r.mem_mb = parse_memory_mb(value, at + ": resources.mem");
