@@ -275,3 +275,9 @@ add_test(NAME collect_resume COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR
 add_test(NAME sweep_slurm COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_slurm_test.py
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm)
 set_tests_properties(sweep_slurm PROPERTIES TIMEOUT 400)
+# edac sweep --backend local: bad sweep files refused before writing, Ctrl-C / cancel and resume
+# bit-identical, edac report's numbers; and every shipped sweep file under sweeps/ validates.
+add_test(NAME sweep_local COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_local_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_local)
+add_test(NAME sweep_files COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_files_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_files)

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 
 #include "cli/command.h"
@@ -57,22 +58,28 @@ int run_sweep(const SweepArgs& a) {
   const sweep::SweepSpec spec = sweep::load_sweep(a.file);
   const std::string dir = a.dir.empty() ? sweep::default_sweep_dir(spec) : a.dir;
   // Every dataset is found before anything is written or submitted; a dry run lists the missing.
-  std::vector<std::string> missing;
+  std::vector<std::string> missing;  // one line per missing dataset, with its first cell
+  std::map<std::string, int> cells_missing;
   for (const sweep::Cell& cell : spec.cells) {
     try {
       train::resolve_dataset_path(cell.config);
     } catch (const Error& e) {
-      missing.push_back("cell " + std::to_string(cell.index) + " (" + cell.label + "): " + e.what());
+      if (cells_missing[e.what()]++ == 0)
+        missing.push_back("cell " + std::to_string(cell.index) + " (" + cell.label + "): " + e.what());
     }
   }
   if (a.dry_run) {
     std::printf("%s: %zu runs into %s\n", spec.path.c_str(), spec.cells.size(), dir.c_str());
     for (const sweep::Cell& cell : spec.cells)
       std::printf("  %3d  %s  %s\n", cell.index, cell.id.c_str(), cell.label.c_str());
-    for (const std::string& m : missing) std::printf("dataset missing: %s\n", m.c_str());
+    for (const std::string& m : missing) std::printf("dataset missing (a submission refuses it): %s\n", m.c_str());
     return 0;
   }
-  if (!missing.empty()) throw Error(missing.front() + (missing.size() > 1 ? " (and " + std::to_string(missing.size() - 1) + " more cells)" : ""));
+  if (!missing.empty()) {
+    std::string message = missing.front();
+    if (missing.size() > 1) message += "\n(and " + std::to_string(missing.size() - 1) + " more datasets; --dry-run lists them)";
+    throw Error(message);
+  }
   if (a.backend == "local") check_local_resources(spec.resources);
   else sweep::check_slurm_resources(spec.resources);
   sweep::check_existing_runs(spec, dir);

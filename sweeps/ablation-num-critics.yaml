@@ -1,0 +1,11 @@
+# Reproduction-study ablation on halfcheetah-medium: the ensemble size N in {2, 5, 10, 20, 50}. 20 runs.
+# Base: the paper's EDAC preset (N 10, eta 1, batch 256, 3000 epochs x 1000 updates); 4 seeds.
+name: ablation-num-critics
+preset: edac/halfcheetah-medium
+grid:
+  num_critics: [2, 5, 10, 20, 50]
+  train_seed: [0, 1, 2, 3]
+resources:
+  cpus_per_run: 1
+  mem: 8G
+  time: "4-00:00:00"     # 3M updates take about a day on one core (docs/performance.md)

@@ -1,0 +1,207 @@
+#!/usr/bin/env python3
+"""edac sweep --backend local as a user runs it, and edac report on its result:
+- bad sweep files are refused with the file, line, cell and key, before anything is written;
+- Ctrl-C (SIGINT to the sweep) checkpoints every running run, and the same command resumes
+  them: metrics and final weights bit-identical to an uninterrupted sweep; a finished sweep
+  trains nothing; edac sweep cancel stops a running pool the same way;
+- edac report's tables hold the runs' own last / best scores (mean ± std over seeds) beside the
+  paper's, and its figure data the seeds' curves.
+
+Usage: sweep_local_test.py EDAC REPO WORK"""
+import csv
+import glob
+import json
+import os
+import shutil
+import signal
+import statistics
+import subprocess
+import sys
+import time
+
+import state_file
+
+
+def fail(message):
+    print("FAIL: " + message)
+    sys.exit(1)
+
+
+def run(args, check=True):
+    r = subprocess.run(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if check and r.returncode != 0:
+        fail(" ".join(args) + f" exited {r.returncode}:\n{r.stdout}")
+    return r
+
+
+BASE = """base:
+  dataset: {dataset}
+  env_name: halfcheetah-medium-v2
+  num_critics: 2
+  hidden_dim: 32
+  num_hidden_layers: 2
+  q_n_hidden_layers: 2
+  batch_size: 32
+  num_epochs: 10
+  num_updates_on_epoch: 40
+  eval_every: 1
+  eval_episodes: 2
+  checkpoint_every: 1
+"""
+
+
+def write(path, text):
+    with open(path, "w") as f:
+        f.write(text)
+    return path
+
+
+def statuses(edac, sweep_dir):
+    return {r["id"]: r for r in json.loads(run([edac, "sweep", "status", sweep_dir, "--json"]).stdout)}
+
+
+def wait_running_with_checkpoints(edac, sweep_dir, count, proc):
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if proc.poll() is not None:
+            fail("the sweep ended before it could be stopped:\n" + proc.stdout.read())
+        if os.path.exists(os.path.join(sweep_dir, "manifest.json")):
+            rows = statuses(edac, sweep_dir)
+            running = [i for i, r in rows.items() if r["state"] == "running" and
+                       glob.glob(os.path.join(sweep_dir, "runs", i, "checkpoints", "step_*.safetensors"))]
+            if len(running) >= count:
+                return running
+        time.sleep(0.05)
+    fail("runs never got going in " + sweep_dir)
+
+
+def tensors(path):
+    _, t = state_file.read(path)
+    return {name: raw for name, (_, raw) in t.items()}
+
+
+def check_bad_input(edac, work, dataset):
+    base = BASE.format(dataset=dataset)
+    cases = [
+        ("unknown grid key", base + "grid:\n  num_critcs: [2, 5]\n", ["bad.yaml:15:", "grid key 'num_critcs'", "num_critics"]),
+        ("empty grid", base + "grid: {}\n", ["grid is empty"]),
+        ("empty value list", base + "grid:\n  train_seed: []\n", ["bad.yaml:15:", "'train_seed' has an empty list"]),
+        ("two cells, one id", base + "grid:\n  num_epochs: [10, 20]\n", ["cells 1 (num_epochs=10) and 2 (num_epochs=20)", "same run"]),
+        ("a bad cell", base + "grid:\n  num_critics: [2, 0]\n", ["cell 2 (num_critics=0)", "num_critics = 0 must be in"]),
+        ("unknown sweep key", base + "gird:\n  train_seed: [0]\n", ["unknown sweep key 'gird'", "did you mean 'grid'"]),
+        ("no runs", base, ["no runs: give grid:"]),
+        ("resources above the machine", base + "grid:\n  train_seed: [0]\nresources:\n  cpus_per_run: 1000\n",
+         ["cpus_per_run = 1000 is more than this machine's"]),
+        ("bad time", base + "grid:\n  train_seed: [0]\nresources:\n  time: 2h\n", ["resources.time = '2h' is not a Slurm time"]),
+        ("not YAML", "grid: [1, 2\n", ["bad.yaml:", "not valid YAML"]),
+    ]
+    for name, text, expected in cases:
+        path = write(os.path.join(work, "bad.yaml"), text)
+        target = os.path.join(work, "bad-sweep")
+        r = run([edac, "sweep", path, "--dir", target], check=False)
+        if r.returncode != 1 or "edac: error:" not in r.stdout:
+            fail(f"{name}: expected a clean error (exit 1), got {r.returncode}:\n{r.stdout}")
+        for e in expected:
+            if e not in r.stdout:
+                fail(f"{name}: the error does not say '{e}':\n{r.stdout}")
+        if os.path.exists(target):
+            fail(f"{name}: the refused sweep wrote {target}")
+    print(f"bad input: {len(cases)} sweep files refused before anything was written")
+
+
+def main():
+    edac, repo, work = sys.argv[1], sys.argv[2], sys.argv[3]
+    shutil.rmtree(work, ignore_errors=True)
+    os.makedirs(work)
+    dataset = os.path.join(work, "hc.hdf5")
+    run([edac, "collect", "dataset", "halfcheetah", "medium", "--size", "3000", "--seed", "1", "--out", dataset,
+         "--medium-policy", os.path.join(repo, "policies/halfcheetah/medium.safetensors")])
+    check_bad_input(edac, work, dataset)
+
+    spec = write(os.path.join(work, "sweep.yaml"), "name: localtest\n" + BASE.format(dataset=dataset) +
+                 "grid:\n  algorithm: [edac, sac-n]\n  train_seed: [0, 1]\n")
+    dry = run([edac, "sweep", spec, "--dry-run", "--dir", os.path.join(work, "dry")]).stdout
+    if "4 runs" not in dry or os.path.exists(os.path.join(work, "dry")):
+        fail("--dry-run did not list 4 runs without writing:\n" + dry)
+
+    reference = os.path.join(work, "reference")
+    run([edac, "sweep", spec, "--jobs", "2", "--dir", reference])
+
+    # Ctrl-C: the sweep passes SIGINT on once; each run checkpoints; the same command resumes.
+    stopped = os.path.join(work, "stopped")
+    proc = subprocess.Popen([edac, "sweep", spec, "--jobs", "2", "--dir", stopped], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    running = wait_running_with_checkpoints(edac, stopped, 2, proc)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    if proc.returncode != 130:
+        fail(f"the stopped sweep exited {proc.returncode}, not 130:\n{out}")
+    rows = statuses(edac, stopped)
+    for i in running:
+        if rows[i]["state"] != "interrupted":
+            fail(f"{i} is {rows[i]['state']} after Ctrl-C, not interrupted:\n{out}")
+    if any(r["state"] == "running" for r in rows.values()):
+        fail("a run is still running after the sweep stopped")
+    resumed = run([edac, "sweep", spec, "--jobs", "2", "--dir", stopped])
+    if resumed.stdout.count("] resume ") + resumed.stdout.count("] extend ") < len(running):
+        fail("the re-run did not resume the interrupted runs:\n" + resumed.stdout)
+    for run_id, row in statuses(edac, stopped).items():
+        if row["state"] != "finished":
+            fail(f"{run_id} is {row['state']} after the re-run")
+        a, b = os.path.join(reference, "runs", run_id), os.path.join(stopped, "runs", run_id)
+        for name in ("metrics.jsonl", "metrics.csv"):
+            if open(os.path.join(a, name), "rb").read() != open(os.path.join(b, name), "rb").read():
+                fail(f"{run_id}: {name} differs from the uninterrupted sweep")
+        final = "checkpoints/step_%09d.safetensors" % 400
+        if tensors(os.path.join(a, final)) != tensors(os.path.join(b, final)):
+            fail(f"{run_id}: final weights differ from the uninterrupted sweep")
+    again = run([edac, "sweep", spec, "--dir", stopped]).stdout
+    if "0 of 4 runs to train" not in again:
+        fail("a finished sweep trained again:\n" + again)
+    print(f"Ctrl-C: {len(running)} runs stopped, resumed, bit-identical; the finished sweep trains nothing")
+
+    # edac sweep cancel: the pool gets SIGINT, its runs checkpoint.
+    cancelled = os.path.join(work, "cancelled")
+    proc = subprocess.Popen([edac, "sweep", spec, "--jobs", "2", "--dir", cancelled], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    wait_running_with_checkpoints(edac, cancelled, 1, proc)
+    c = run([edac, "sweep", "cancel", cancelled]).stdout
+    out, _ = proc.communicate(timeout=60)
+    if "stopping the local pool" not in c or proc.returncode != 130:
+        fail(f"edac sweep cancel did not stop the pool (exit {proc.returncode}):\n{c}\n{out}")
+
+    # edac report: the numbers are the runs' own.
+    report = os.path.join(work, "report")
+    run([edac, "report", reference, "--out", report])
+    with open(os.path.join(report, "cells.csv")) as f:
+        cells = {r["group"]: r for r in csv.DictReader(f)}
+    for algorithm in ("edac", "sac-n"):
+        lasts, bests = [], []
+        for run_id in statuses(edac, reference):
+            if run_id.startswith(algorithm + "-halfcheetah"):
+                with open(os.path.join(reference, "runs", run_id, "summary.json")) as f:
+                    s = json.load(f)
+                lasts.append(s["last"]["normalized_score"])
+                bests.append(s["best"]["normalized_score"])
+        cell = cells[algorithm]
+        if cell["seeds"] != "2" or cell["task"] != "halfcheetah-medium":
+            fail(f"report cell {algorithm}: {cell}")
+        for key, values in (("last", lasts), ("best", bests)):
+            if abs(float(cell[key + "_mean"]) - statistics.mean(values)) > 1e-4 or \
+               abs(float(cell[key + "_std"]) - statistics.stdev(values)) > 1e-4:
+                fail(f"report {algorithm} {key}: {cell[key + '_mean']} ± {cell[key + '_std']}, runs say {values}")
+    md = open(os.path.join(report, "report.md")).read()
+    if "65.9 ± 0.6" not in md or "67.7 ± 1.0" not in md:
+        fail("the report lacks the paper's / CORL's EDAC halfcheetah-medium numbers:\n" + md)
+    curves = json.load(open(os.path.join(report, "curves.json")))
+    edac_curve = next(s for s in curves["series"] if s["group"] == "edac")
+    if len(edac_curve["points"]) != 10 or any(p["n"] != 2 for p in edac_curve["points"]):
+        fail("curves.json: the EDAC curve should have 10 points of 2 seeds each")
+    bad = run([edac, "report", reference, "--group-by", "num_critcs", "--out", report], check=False)
+    if bad.returncode != 1 or "did you mean 'num_critics'" not in bad.stdout:
+        fail("--group-by with an unknown key was not refused clearly:\n" + bad.stdout)
+    print("report: last / best per algorithm match the runs' summaries; curves have 2 seeds per point")
+
+
+if __name__ == "__main__":
+    main()
