@@ -14,6 +14,7 @@
 #include "cli/stop_signals.h"
 #include "core/error.h"
 #include "core/thread_pool.h"
+#include "io/run_lock.h"
 #include "sweep/local.h"
 #include "sweep/report.h"
 #include "sweep/slurm.h"
@@ -83,6 +84,11 @@ int run_sweep(const SweepArgs& a) {
   if (a.backend == "local") check_local_resources(spec.resources);
   else sweep::check_slurm_resources(spec.resources);
   sweep::check_existing_runs(spec, dir);
+  // One edac sweep per sweep directory at a time, from before its files are rewritten.
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw Error("cannot create sweep directory '" + dir + "': " + ec.message());
+  const io::RunDirectoryLock lock(dir);
   const sweep::Manifest manifest = sweep::write_sweep_dir(spec, dir);
 
   if (a.backend == "slurm") {

@@ -16,7 +16,6 @@
 #include <thread>
 
 #include "core/error.h"
-#include "io/run_lock.h"
 
 extern char** environ;
 
@@ -65,7 +64,6 @@ pid_t spawn_train(const std::string& binary, const std::vector<std::string>& arg
 }  // namespace
 
 LocalResult run_local(const Manifest& m, const LocalOptions& o) {
-  const io::RunDirectoryLock lock(m.dir);  // one pool per sweep; edac sweep cancel finds its pid
   auto say = [&](const std::string& line) {
     if (o.message) o.message(line);
   };

@@ -1,8 +1,9 @@
 // The local backend: a bounded pool of `edac train` processes (the edac binary running itself),
 // one per unfinished run, each in its own process group with its output in logs/<id>.log.
 // A stop request (Ctrl-C) is passed to every run once, as SIGINT, so each checkpoints and
-// stops; the same command later resumes them. One pool per sweep directory at a time (a lock
-// on the sweep directory, which `edac sweep cancel` finds).
+// stops; the same command later resumes them. The caller holds the sweep directory's lock
+// (io::RunDirectoryLock): one pool or submission per sweep at a time, and `edac sweep cancel`
+// finds the pool's pid through it.
 #pragma once
 #include <functional>
 #include <string>
