@@ -261,7 +261,7 @@ add_test(NAME state_integrity COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DI
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/state_integrity)
 # Structured fuzzing of every input kind through the edac command (tests/fuzz/fuzz.py): a few
 # hundred seeded cases per kind, the seed printed, the corpus of past crashers replayed first.
-foreach(kind hdf5 yaml checkpoint actor act)
+foreach(kind hdf5 yaml checkpoint actor act sweep)
   add_test(NAME fuzz_${kind} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/fuzz.py
     $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/fuzz_${kind} --kinds ${kind} --cases 300)
   set_tests_properties(fuzz_${kind} PROPERTIES TIMEOUT 1200)

@@ -19,6 +19,8 @@ namespace edac::sweep {
 namespace fs = std::filesystem;
 namespace {
 
+constexpr int kMaxCells = 100000;
+
 // A value with the place it was written, for errors that point at the line to fix.
 struct Placed {
   std::string text;
@@ -30,6 +32,12 @@ std::string where(const std::string& file, const YAML::Node& node) {
   const YAML::Mark m = node.Mark();
   if (m.line < 0) return file;
   return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
+}
+
+// A mapping's key as text; a key that is itself a list or mapping is refused.
+std::string key_text(const YAML::Node& key, const std::string& file) {
+  if (!key.IsScalar()) throw Error(where(file, key) + ": a key must be a single word, not a list or mapping");
+  return key.Scalar();
 }
 
 std::string scalar_text(const YAML::Node& value, const std::string& at, const std::string& key) {
@@ -59,7 +67,7 @@ Entry read_entry(const YAML::Node& map, const std::string& file, const std::stri
   if (!map.IsMap()) throw Error(where(file, map) + ": " + context + ": expected a mapping of config keys to values");
   Entry entry;
   for (const auto& kv : map) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = key_text(kv.first, file);
     const std::string at = where(file, kv.second);
     Placed value{scalar_text(kv.second, at, key), at};
     check_key(key, value, context);
@@ -78,7 +86,7 @@ std::vector<GridAxis> read_grid(const YAML::Node& grid, const std::string& file)
   if (grid.size() == 0) throw Error(where(file, grid) + ": grid is empty: give at least one key with a list of values");
   std::vector<GridAxis> axes;
   for (const auto& kv : grid) {
-    GridAxis axis{kv.first.as<std::string>(), {}};
+    GridAxis axis{key_text(kv.first, file), {}};
     const std::string at = where(file, kv.second);
     if (kv.second.IsSequence()) {
       if (kv.second.size() == 0) throw Error(at + ": grid key '" + printable(axis.key) + "' has an empty list of values");
@@ -101,7 +109,7 @@ Resources read_resources(const YAML::Node& node, const std::string& file) {
   if (!node) return r;
   if (!node.IsMap()) throw Error(where(file, node) + ": resources: expected a mapping");
   for (const auto& kv : node) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = key_text(kv.first, file);
     const std::string at = where(file, kv.second);
     if (key == "sbatch") {
       const YAML::Node& lines = kv.second;
@@ -284,7 +292,21 @@ std::string run_id(const train::TrainConfig& c) {
   return id;
 }
 
+namespace {
+SweepSpec load_sweep_file(const std::string& path);
+}
+
 SweepSpec load_sweep(const std::string& path) {
+  try {
+    return load_sweep_file(path);
+  } catch (const YAML::Exception& e) {
+    // yaml-cpp's own checks (a conversion it cannot make): still this file's fault.
+    throw Error(path + ":" + std::to_string(e.mark.line + 1) + ":" + std::to_string(e.mark.column + 1) + ": " + e.msg);
+  }
+}
+
+namespace {
+SweepSpec load_sweep_file(const std::string& path) {
   SweepSpec spec;
   spec.path = path;
   std::ifstream in(path, std::ios::binary);
@@ -311,7 +333,7 @@ SweepSpec load_sweep(const std::string& path) {
   bool has_grid = false, has_runs = false;
   spec.name = file_stem(path);
   for (const auto& kv : root) {
-    const std::string key = kv.first.as<std::string>();
+    const std::string key = key_text(kv.first, path);
     const std::string at = where(path, kv.second);
     if (key == "name") {
       spec.name = scalar_text(kv.second, at, key);
@@ -346,6 +368,13 @@ SweepSpec load_sweep(const std::string& path) {
   }
   if (!has_grid && !has_runs) throw Error(path + ": no runs: give grid: (a cartesian product) and/or runs: (a list)");
   if (runs.empty()) runs.emplace_back();
+  // A grid is a product: a few long lists are millions of runs. Refused before expanding it.
+  double cells = static_cast<double>(runs.size());
+  for (const GridAxis& axis : grid) cells *= static_cast<double>(axis.values.size());
+  if (cells > kMaxCells)
+    throw Error(path + ": " + std::to_string(static_cast<long long>(std::min(cells, 1e18))) + " runs (" +
+                std::to_string(runs.size()) + " runs entries × the grid's product); a sweep has at most " +
+                std::to_string(kMaxCells) + ": split it into several sweep files");
 
   // Every run entry crossed with every grid combination, the last grid key varying fastest.
   std::vector<Entry> combos{{}};
@@ -382,5 +411,7 @@ SweepSpec load_sweep(const std::string& path) {
     }
   return spec;
 }
+
+}  // namespace
 
 }  // namespace edac::sweep

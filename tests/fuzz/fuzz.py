@@ -7,7 +7,7 @@ original results. First replays the corpus (tests/fuzz/corpus/<kind>/: every cra
 far), then the seeded cases. A failing case is saved under WORK/crashers/<kind>/ to be added to
 the corpus.
 
-usage: fuzz.py EDAC WORK [--kinds hdf5,yaml,checkpoint,actor,act] [--cases N] [--seed S]
+usage: fuzz.py EDAC WORK [--kinds hdf5,yaml,checkpoint,actor,act,sweep] [--cases N] [--seed S]
                          [--minutes M] [--timeout SECONDS]
 The seed defaults to $EDAC_FUZZ_SEED, else the clock; it is printed first, and a run is
 replayed exactly with --seed."""
@@ -25,8 +25,9 @@ import harness  # noqa: E402
 from kind_hdf5 import Hdf5Kind  # noqa: E402
 from kind_safetensors import ActorKind, CheckpointKind  # noqa: E402
 from kind_text import ActKind, YamlKind  # noqa: E402
+from kind_sweep import SweepKind  # noqa: E402
 
-KINDS = {k.name: k for k in (Hdf5Kind, YamlKind, CheckpointKind, ActorKind, ActKind)}
+KINDS = {k.name: k for k in (Hdf5Kind, YamlKind, CheckpointKind, ActorKind, ActKind, SweepKind)}
 
 
 def replay_corpus(kind, work):
