@@ -281,3 +281,7 @@ add_test(NAME sweep_local COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/t
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_local)
 add_test(NAME sweep_files COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_files_test.py
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_files)
+# The Slurm backend against stand-in sinfo / squeue / sbatch / scontrol: limits and sbatch
+# failures refused before writing, the batch script's lines, TERM near the time limit requeues.
+add_test(NAME sweep_slurm_task COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_task_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm_task)

@@ -84,6 +84,12 @@ int run_sweep(const SweepArgs& a) {
   if (a.backend == "local") check_local_resources(spec.resources);
   else sweep::check_slurm_resources(spec.resources);
   sweep::check_existing_runs(spec, dir);
+  // Slurm: what to submit, and whether sbatch accepts it, before anything is written.
+  sweep::SlurmPlan plan;
+  if (a.backend == "slurm") {
+    plan = sweep::plan_slurm(sweep::manifest_of(spec, dir), own_executable(), a.jobs);
+    sweep::test_with_sbatch(plan);
+  }
   // One edac sweep per sweep directory at a time, from before its files are rewritten.
   std::error_code ec;
   fs::create_directories(dir, ec);
@@ -92,15 +98,15 @@ int run_sweep(const SweepArgs& a) {
   const sweep::Manifest manifest = sweep::write_sweep_dir(spec, dir);
 
   if (a.backend == "slurm") {
-    const sweep::SlurmSubmission sub = sweep::submit_slurm(manifest, own_executable(), a.jobs);
-    for (const std::string& line : sub.skipped) say(line);
-    if (sub.job_id.empty()) {
+    for (const std::string& line : plan.skipped) say(line);
+    if (plan.runs.empty()) {
       std::printf("nothing to submit: all %zu runs are finished, running or queued (edac sweep status %s)\n",
                   manifest.runs.size(), manifest.dir.c_str());
-    } else {
-      std::printf("submitted job array %s: %zu of %zu runs (edac sweep status %s)\n", sub.job_id.c_str(),
-                  sub.runs.size(), manifest.runs.size(), manifest.dir.c_str());
+      return 0;
     }
+    const std::string job = sweep::submit_slurm(manifest, plan);
+    std::printf("submitted job array %s: %zu of %zu runs (edac sweep status %s)\n", job.c_str(), plan.runs.size(),
+                manifest.runs.size(), manifest.dir.c_str());
     return 0;
   }
   take_stop_signals_on_own_thread();

@@ -228,8 +228,8 @@ std::string batch_script(const Manifest& m, const std::string& edac_binary, cons
   return s;
 }
 
-SlurmSubmission submit_slurm(const Manifest& m, const std::string& edac_binary, int max_parallel) {
-  SlurmSubmission sub;
+SlurmPlan plan_slurm(const Manifest& m, const std::string& edac_binary, int max_parallel) {
+  SlurmPlan plan;
   const auto jobs = submitted_jobs(m);
   const auto runs_of_task = task_runs(jobs);
   std::map<std::string, std::string> queued;  // run id -> task
@@ -245,45 +245,57 @@ SlurmSubmission submit_slurm(const Manifest& m, const std::string& edac_binary, 
         if (task.rfind(j.job_id + "_", 0) == 0)
           for (const std::string& id : j.runs) queued.emplace(id, task + " " + state);
   for (const ManifestRun& run : m.runs) {
-    const RunPlan plan = plan_run(run);
-    if (!needs_training(plan.action)) {
-      sub.skipped.push_back(run.id + ": " + action_name(plan.action));
+    const RunPlan p = plan_run(run);
+    if (!needs_training(p.action)) {
+      plan.skipped.push_back(run.id + ": " + action_name(p.action));
     } else if (const auto it = queued.find(run.id); it != queued.end()) {
-      sub.skipped.push_back(run.id + ": queued as job " + it->second);
+      plan.skipped.push_back(run.id + ": queued as job " + it->second);
     } else {
-      sub.runs.push_back(run.id);
+      plan.runs.push_back(run.id);
     }
   }
-  if (sub.runs.empty()) return sub;
-
+  if (plan.runs.empty()) return plan;
   const fs::path slurm_dir = fs::path(m.dir) / "slurm";
-  fs::create_directories(slurm_dir);
   const std::string n = std::to_string(jobs.size() + 1);
   const std::string stem = "submit-" + std::string(3 - std::min<std::size_t>(3, n.size()), '0') + n;
-  const std::string tasks_file = (slurm_dir / (stem + ".tasks")).string();
-  const std::string script_file = (slurm_dir / (stem + ".sh")).string();
-  std::string tasks_text;
-  for (const std::string& id : sub.runs) tasks_text += id + "\n";
-  const std::string script = batch_script(m, edac_binary, tasks_file, static_cast<int>(sub.runs.size()), max_parallel);
-  // sbatch's own check of the request, before the submission is recorded anywhere.
-  io::write_file_atomically(script_file + ".check", script);
-  const CommandResult check = run_command({"sbatch", "--test-only", script_file + ".check"});
-  fs::remove(script_file + ".check");
+  plan.tasks_file = (slurm_dir / (stem + ".tasks")).string();
+  plan.script_file = (slurm_dir / (stem + ".sh")).string();
+  plan.script = batch_script(m, edac_binary, plan.tasks_file, static_cast<int>(plan.runs.size()), max_parallel);
+  return plan;
+}
+
+void test_with_sbatch(const SlurmPlan& plan) {
+  if (plan.runs.empty()) return;
+  const char* tmp = std::getenv("TMPDIR");
+  std::string path = std::string(tmp && *tmp ? tmp : "/tmp") + "/edac-sweep-XXXXXX.sh";
+  const int fd = ::mkstemps(path.data(), 3);
+  if (fd < 0) throw Error("cannot make a temporary file for sbatch --test-only: " + std::string(std::strerror(errno)));
+  const bool written = ::write(fd, plan.script.data(), plan.script.size()) == static_cast<ssize_t>(plan.script.size());
+  ::close(fd);
+  const CommandResult check = written ? run_command({"sbatch", "--test-only", path}) : CommandResult{};
+  ::unlink(path.c_str());
+  if (!written) throw Error("cannot write the temporary file " + path + " for sbatch --test-only");
   if (check.exit_code != 0) throw Error("sbatch --test-only refused the job array: " + trimmed(check.output));
-  io::write_file_atomically(tasks_file, tasks_text);
-  io::write_file_atomically(script_file, script);
-  const CommandResult r = run_command({"sbatch", "--parsable", script_file});
+}
+
+std::string submit_slurm(const Manifest& m, const SlurmPlan& plan) {
+  if (plan.runs.empty()) return "";
+  fs::create_directories(fs::path(plan.script_file).parent_path());
+  std::string tasks_text;
+  for (const std::string& id : plan.runs) tasks_text += id + "\n";
+  io::write_file_atomically(plan.tasks_file, tasks_text);
+  io::write_file_atomically(plan.script_file, plan.script);
+  const CommandResult r = run_command({"sbatch", "--parsable", plan.script_file});
   if (r.exit_code != 0) throw Error("sbatch failed (exit " + std::to_string(r.exit_code) + "): " + trimmed(r.output));
   std::string id = trimmed(r.output);
   if (const std::size_t nl = id.rfind('\n'); nl != std::string::npos) id = id.substr(nl + 1);
   if (const std::size_t semi = id.find(';'); semi != std::string::npos) id = id.substr(0, semi);
   if (id.empty() || !std::all_of(id.begin(), id.end(), [](unsigned char c) { return std::isdigit(c); }))
     throw Error("sbatch printed no job id: '" + printable(trimmed(r.output)) + "'");
-  sub.job_id = id;
   std::ofstream out(jobs_file(m), std::ios::app);
-  out << nlohmann::json{{"job_id", id}, {"script", script_file}, {"runs", sub.runs}}.dump() << "\n";
+  out << nlohmann::json{{"job_id", id}, {"script", plan.script_file}, {"runs", plan.runs}}.dump() << "\n";
   if (!out) throw Error("cannot append to " + jobs_file(m).string() + " (job " + id + " was submitted)");
-  return sub;
+  return id;
 }
 
 std::map<std::string, std::string> slurm_states(const Manifest& m) {

@@ -23,16 +23,24 @@ void check_slurm_resources(const Resources& resources);
 std::string batch_script(const Manifest& m, const std::string& edac_binary, const std::string& tasks_file,
                          int tasks, int max_parallel);
 
-struct SlurmSubmission {
-  std::string job_id;            // empty: nothing to submit
-  std::vector<std::string> runs; // the run ids, in task order
-  std::vector<std::string> skipped;  // "id: finished", "id: queued as job 12_3", ...
+// One submission, planned without writing anything: the runs that are neither finished,
+// running nor queued by an earlier submission of this sweep (slurm/jobs.jsonl and squeue),
+// in task order, and the batch script that runs them. `max_parallel` > 0 limits the array's
+// running tasks (%K).
+struct SlurmPlan {
+  std::vector<std::string> runs;     // run ids, in task order; empty: nothing to submit
+  std::vector<std::string> skipped;  // "id: finished", "id: queued as job 12_3 PENDING", ...
+  std::string tasks_file, script_file, script;
 };
+SlurmPlan plan_slurm(const Manifest& m, const std::string& edac_binary, int max_parallel);
 
-// Submits the unfinished runs that are neither running nor already queued by an earlier
-// submission of this sweep. `max_parallel` > 0 limits the array's running tasks (%K).
-// `check_script` runs `sbatch --test-only` on a copy in a temporary file first.
-SlurmSubmission submit_slurm(const Manifest& m, const std::string& edac_binary, int max_parallel);
+// `sbatch --test-only` on the plan's script (a copy in a temporary file outside the sweep):
+// throws edac::Error with sbatch's words when Slurm would refuse the job.
+void test_with_sbatch(const SlurmPlan& plan);
+
+// Writes the plan's task list and script, submits it, records the job in slurm/jobs.jsonl and
+// returns its id. Throws with sbatch's output when it fails (nothing is recorded then).
+std::string submit_slurm(const Manifest& m, const SlurmPlan& plan);
 
 // The newest Slurm state of each run this sweep submitted, from squeue (queued, running) and
 // sacct where accounting is enabled: run id -> "PENDING 12_3", "RUNNING 12_3", "COMPLETED 12_3".

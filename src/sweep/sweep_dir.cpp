@@ -55,18 +55,11 @@ void check_existing_runs(const SweepSpec& spec, const std::string& sweep_dir) {
   }
 }
 
-Manifest write_sweep_dir(const SweepSpec& spec, const std::string& sweep_dir) {
+Manifest manifest_of(const SweepSpec& spec, const std::string& sweep_dir) {
   Manifest m;
   m.dir = fs::absolute(sweep_dir).lexically_normal().string();
   m.name = spec.name;
   m.resources = spec.resources;
-  std::error_code ec;
-  fs::create_directories(fs::path(m.dir) / "configs", ec);
-  if (ec) throw Error("cannot create sweep directory '" + m.dir + "': " + ec.message());
-  fs::create_directories(fs::path(m.dir) / "runs", ec);
-  fs::create_directories(fs::path(m.dir) / "logs", ec);
-  io::write_file_atomically((fs::path(m.dir) / "sweep.yaml").string(), spec.text);
-  nlohmann::json runs = nlohmann::json::array();
   for (const Cell& cell : spec.cells) {
     ManifestRun r;
     r.id = cell.id;
@@ -75,6 +68,23 @@ Manifest write_sweep_dir(const SweepSpec& spec, const std::string& sweep_dir) {
     r.run_dir = run_dir_of(m.dir, cell.id);
     r.config_file = (fs::path(m.dir) / "configs" / (cell.id + ".yaml")).string();
     r.num_epochs = cell.config.num_epochs;
+    m.runs.push_back(std::move(r));
+  }
+  return m;
+}
+
+Manifest write_sweep_dir(const SweepSpec& spec, const std::string& sweep_dir) {
+  const Manifest m = manifest_of(spec, sweep_dir);
+  std::error_code ec;
+  fs::create_directories(fs::path(m.dir) / "configs", ec);
+  if (ec) throw Error("cannot create sweep directory '" + m.dir + "': " + ec.message());
+  fs::create_directories(fs::path(m.dir) / "runs", ec);
+  fs::create_directories(fs::path(m.dir) / "logs", ec);
+  io::write_file_atomically((fs::path(m.dir) / "sweep.yaml").string(), spec.text);
+  nlohmann::json runs = nlohmann::json::array();
+  for (std::size_t i = 0; i < spec.cells.size(); ++i) {
+    const Cell& cell = spec.cells[i];
+    const ManifestRun& r = m.runs[i];
     train::TrainConfig c = cell.config;
     c.run_dir = r.run_dir;
     io::write_file_atomically(r.config_file, "# " + spec.name + ", cell " + std::to_string(cell.index) + ": " +
@@ -88,7 +98,6 @@ Manifest write_sweep_dir(const SweepSpec& spec, const std::string& sweep_dir) {
                     {"run_dir", "runs/" + r.id},
                     {"config", "configs/" + r.id + ".yaml"},
                     {"num_epochs", r.num_epochs}});
-    m.runs.push_back(std::move(r));
   }
   const nlohmann::json j{{"name", spec.name},
                          {"sweep_file", "sweep.yaml"},

@@ -40,6 +40,9 @@ std::string default_sweep_dir(const SweepSpec& spec);
 // another config (an edited config.yaml, a directory reused by hand). Throws naming the run.
 void check_existing_runs(const SweepSpec& spec, const std::string& sweep_dir);
 
+// The manifest `spec` gives in `sweep_dir`, without writing anything.
+Manifest manifest_of(const SweepSpec& spec, const std::string& sweep_dir);
+
 // Writes sweep.yaml, configs/ and manifest.json (each atomically); never touches runs/.
 Manifest write_sweep_dir(const SweepSpec& spec, const std::string& sweep_dir);
 
