@@ -214,6 +214,7 @@ add_executable(edac_tests
   tests/test_policy_api.cpp
   tests/test_train.cpp
   tests/test_run_status.cpp
+  tests/test_sweep.cpp
   tests/test_registry.cpp
   tests/test_act_process.cpp
   tests/test_act_hardening.cpp

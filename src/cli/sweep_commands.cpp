@@ -55,7 +55,11 @@ void check_local_resources(const sweep::Resources& r) {
 }
 
 int run_sweep(const SweepArgs& a) {
-  if (a.file.empty()) throw Error("edac sweep: give a sweep file (edac sweep SWEEP.yaml), or a subcommand (status, cancel)");
+  if (a.file.empty()) {
+    std::fprintf(stderr, "edac: error: edac sweep needs a sweep file (edac sweep SWEEP.yaml) or a subcommand "
+                         "(status, cancel)\n(run with --help for usage)\n");
+    return 2;
+  }
   const sweep::SweepSpec spec = sweep::load_sweep(a.file);
   const std::string dir = a.dir.empty() ? sweep::default_sweep_dir(spec) : a.dir;
   // Every dataset is found before anything is written or submitted; a dry run lists the missing.
@@ -123,9 +127,15 @@ int run_sweep(const SweepArgs& a) {
 }
 
 int run_status(const std::string& dir, bool json) {
-  const auto rows = sweep::sweep_status(sweep::read_manifest(dir));
-  if (json) std::cout << sweep::status_json(rows).dump(2) << "\n";
-  else std::cout << sweep::status_table(rows);
+  const sweep::Manifest m = sweep::read_manifest(dir);
+  const auto rows = sweep::sweep_status(m);
+  if (json) {
+    std::cout << sweep::status_json(rows).dump(2) << "\n";
+    return 0;
+  }
+  std::cout << sweep::status_table(rows);
+  if (const int pool = train::run_lock_holder(m.dir); pool != 0)
+    std::cout << "an edac sweep holds this sweep directory (pid " << pool << "; edac sweep cancel stops it)\n";
   return 0;
 }
 

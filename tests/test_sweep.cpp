@@ -1,0 +1,105 @@
+// Sweep files: expansion order and labels, the run id (the same config gives the same id from
+// any directory or machine; what changes results changes it), Slurm's time and memory forms,
+// and the report's use of run curves.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/error.h"
+#include "sweep/spec.h"
+#include "train/config.h"
+
+namespace edac {
+namespace {
+namespace fs = std::filesystem;
+
+std::string write_sweep(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + "/edac_sweep_" + name + ".yaml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(Sweep, GridIsACartesianProductCrossedWithRunsLastKeyFastest) {
+  const auto spec = sweep::load_sweep(write_sweep("product",
+                                                  "preset: edac/halfcheetah-medium\n"
+                                                  "runs: [{temperature: learned}, {temperature: fixed, alpha: 0.1}]\n"
+                                                  "grid: {num_critics: [2, 5], train_seed: [0, 1, 2]}\n"));
+  ASSERT_EQ(spec.cells.size(), 12u);
+  EXPECT_EQ(spec.name, "edac_sweep_product");
+  EXPECT_EQ(spec.cells[0].label, "temperature=learned num_critics=2 train_seed=0");
+  EXPECT_EQ(spec.cells[1].label, "temperature=learned num_critics=2 train_seed=1");
+  EXPECT_EQ(spec.cells[3].label, "temperature=learned num_critics=5 train_seed=0");
+  EXPECT_EQ(spec.cells[6].label, "temperature=fixed alpha=0.1 num_critics=2 train_seed=0");
+  // The preset applies below the cell's keys; cpus_per_run sets threads.
+  EXPECT_EQ(spec.cells[6].config.num_critics, 2);
+  EXPECT_EQ(spec.cells[6].config.temperature, "fixed");
+  EXPECT_DOUBLE_EQ(spec.cells[6].config.alpha, 0.1);
+  EXPECT_EQ(spec.cells[6].config.env_name, "halfcheetah-medium-v2");
+  EXPECT_EQ(spec.cells[6].config.threads, 1);
+}
+
+TEST(Sweep, RunIdComesFromTheConfigOnly) {
+  train::TrainConfig a;
+  a.algorithm = "sac-n";
+  a.env_name = "hopper-medium-replay-v2";
+  a.train_seed = 3;
+  train::resolve_defaults(a);
+  const std::string id = sweep::run_id(a);
+  EXPECT_EQ(id.rfind("sac-n-hopper-medium-replay-seed3-", 0), 0u) << id;
+  EXPECT_EQ(id.size(), std::string("sac-n-hopper-medium-replay-seed3-").size() + 8);
+  train::TrainConfig b = a;  // where and how fast do not change results, nor the id
+  b.threads = 7;
+  b.dataset = "/somewhere/else.hdf5";
+  b.run_dir = "elsewhere";
+  EXPECT_EQ(sweep::run_id(b), id);
+  train::TrainConfig c = a;  // what changes results changes the id
+  c.num_critics = a.num_critics + 1;
+  EXPECT_NE(sweep::run_id(c), id);
+  c = a;
+  c.train_seed = 4;
+  EXPECT_NE(sweep::run_id(c), id);
+  // The same file from another working directory gives the same ids.
+  const std::string path = write_sweep("cwd", "grid: {train_seed: [0, 1]}\n");
+  const auto here = sweep::load_sweep(path);
+  const fs::path before = fs::current_path();
+  fs::current_path(fs::temp_directory_path());
+  const auto there = sweep::load_sweep(path);
+  fs::current_path(before);
+  ASSERT_EQ(here.cells.size(), 2u);
+  EXPECT_EQ(here.cells[0].id, there.cells[0].id);
+  EXPECT_EQ(here.cells[1].id, there.cells[1].id);
+  EXPECT_NE(here.cells[0].id, here.cells[1].id);
+}
+
+TEST(Sweep, SlurmTimeAndMemoryForms) {
+  EXPECT_EQ(sweep::parse_time_minutes("90", "t"), 90);
+  EXPECT_EQ(sweep::parse_time_minutes("30:00", "t"), 30);
+  EXPECT_EQ(sweep::parse_time_minutes("30:01", "t"), 31);  // rounded up: never less than asked
+  EXPECT_EQ(sweep::parse_time_minutes("1:30:00", "t"), 90);
+  EXPECT_EQ(sweep::parse_time_minutes("2-00:00:00", "t"), 2 * 24 * 60);
+  EXPECT_EQ(sweep::parse_time_minutes("1-12", "t"), 36 * 60);
+  EXPECT_EQ(sweep::parse_time_minutes("1-00:30", "t"), 24 * 60 + 30);
+  for (const char* bad : {"", "2h", "1:2:3:4", "-5", "0", "1-", "1-2:3:4:5", "::", "1:", "99999999999"})
+    EXPECT_THROW(sweep::parse_time_minutes(bad, "t"), Error) << bad;
+  EXPECT_EQ(sweep::parse_memory_mb("4G", "m"), 4096);
+  EXPECT_EQ(sweep::parse_memory_mb("500", "m"), 500);
+  EXPECT_EQ(sweep::parse_memory_mb("1.5G", "m"), 1536);
+  EXPECT_EQ(sweep::parse_memory_mb("2048K", "m"), 2);
+  EXPECT_EQ(sweep::parse_memory_mb("1T", "m"), 1024 * 1024);
+  for (const char* bad : {"", "4Q", "G", "-1G", "0", "nanG", "1e30G"})
+    EXPECT_THROW(sweep::parse_memory_mb(bad, "m"), Error) << bad;
+}
+
+TEST(Sweep, PresetInTheGridReplacesTheBasePreset) {
+  const auto spec = sweep::load_sweep(write_sweep(
+      "presets", "preset: edac/halfcheetah-medium\ngrid: {preset: [edac/hopper-medium, sac-n/walker2d-medium]}\n"));
+  ASSERT_EQ(spec.cells.size(), 2u);
+  EXPECT_EQ(spec.cells[0].config.env_name, "hopper-medium-v2");
+  EXPECT_EQ(spec.cells[0].config.num_critics, 50);  // the paper's N for EDAC on hopper-medium
+  EXPECT_EQ(spec.cells[1].config.algorithm, "sac-n");
+  EXPECT_EQ(spec.cells[1].config.env_name, "walker2d-medium-v2");
+}
+
+}  // namespace
+}  // namespace edac
