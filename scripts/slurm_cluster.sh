@@ -2,7 +2,8 @@
 # A single-node Slurm cluster on this machine, from Debian's packages (slurmctld, slurmd,
 # slurm-client, munge), without systemd: its own munge key and socket, a slurm.conf generated
 # for this machine's CPUs and memory, free ports, and every file (state, spool, logs, pid
-# files) under one directory. Needs root (slurmd starts jobs as their users).
+# files) under one directory. Needs root (slurmd starts jobs as their users): run by another
+# user, it runs itself again through sudo, and the cluster takes that user's jobs.
 #
 #   scripts/slurm_cluster.sh up DIR     start it; prints `export SLURM_CONF=DIR/slurm.conf`
 #   scripts/slurm_cluster.sh down DIR   cancel its jobs, stop the daemons, remove DIR
@@ -15,6 +16,10 @@ usage() { echo "usage: $0 up|down DIR" >&2; exit 2; }
 [ $# -eq 2 ] || usage
 action=$1
 dir=$2
+if [ "$(id -u)" != 0 ]; then
+  command -v sudo >/dev/null || { echo "slurm_cluster.sh: needs root or sudo (slurmd runs jobs as their users)" >&2; exit 1; }
+  exec sudo "$0" "$@"
+fi
 
 stop_pid_file() {
   local file=$1
@@ -47,7 +52,7 @@ down() {
   fi
   stop_pid_file "$dir/slurmd.pid"
   stop_pid_file "$dir/slurmctld.pid"
-  stop_pid_file "$dir/munge/munged.pid"
+  stop_pid_file "$dir/munge/private/munged.pid"
   rm -rf "$dir"
 }
 
@@ -58,17 +63,19 @@ up() {
       exit 1
     }
   done
-  [ "$(id -u)" = 0 ] || { echo "slurm_cluster.sh: needs root (slurmd runs jobs as their users)" >&2; exit 1; }
   [ -e "$dir" ] && { echo "slurm_cluster.sh: $dir exists; 'down' it first or choose another" >&2; exit 1; }
   mkdir -p "$dir"
   dir=$(cd "$dir" && pwd)
-  mkdir -p "$dir/munge" "$dir/ctld" "$dir/spool"
-  chmod 700 "$dir/munge"
-  # A fresh key, readable by this user only (munged refuses anything looser).
-  head -c 1024 /dev/urandom > "$dir/munge/munge.key"
-  chmod 400 "$dir/munge/munge.key"
-  munged --force --socket="$dir/munge/munge.socket" --key-file="$dir/munge/munge.key" \
-    --pid-file="$dir/munge/munged.pid" --log-file="$dir/munge/munged.log" --seed-file="$dir/munge/munged.seed"
+  # The socket's folder is open to every user (their clients sign requests through it); the
+  # key's is root's only, and the key itself fresh and readable by root alone.
+  mkdir -p "$dir/munge/private" "$dir/ctld" "$dir/spool"
+  chmod 755 "$dir" "$dir/munge"
+  chmod 700 "$dir/munge/private"
+  head -c 1024 /dev/urandom > "$dir/munge/private/munge.key"
+  chmod 400 "$dir/munge/private/munge.key"
+  munged --force --socket="$dir/munge/munge.socket" --key-file="$dir/munge/private/munge.key" \
+    --pid-file="$dir/munge/private/munged.pid" --log-file="$dir/munge/private/munged.log" \
+    --seed-file="$dir/munge/private/munged.seed"
 
   host=$(hostname -s)
   cpus=$(nproc)
@@ -126,7 +133,7 @@ EOF
     sleep 0.5
   done
   echo "slurm_cluster.sh: the node did not come up (state '${state:-none}'); the end of the logs:" >&2
-  tail -n 20 "$dir/slurmctld.log" "$dir/slurmd.log" "$dir/munge/munged.log" >&2 || true
+  tail -n 20 "$dir/slurmctld.log" "$dir/slurmd.log" "$dir/munge/private/munged.log" >&2 || true
   down
   exit 1
 }

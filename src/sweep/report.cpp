@@ -290,28 +290,36 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
   };
 
   std::vector<Table> tables;
+  // Our columns, one per group; the published ones beside each algorithm's column when the
+  // groups are algorithms, else once at the end for the runs' one algorithm.
   auto metric_table = [&](const std::string& title, const std::string& note, Stat Group::*field,
                           const std::vector<std::string>& sources) {
+    auto source_name = [](const std::string& src) {
+      return std::string(src == "paper" ? " (paper)" : src == "corl_last" ? " (CORL last)" : " (CORL best)");
+    };
     Table t{title, note, {"task"}, {}};
     for (const std::string& g : group_values) {
-      t.header.push_back(key == "algorithm" ? g : key + " " + g);
-      if (!groups_are_algorithms && g != group_values.front()) continue;
-      for (const std::string& src : sources)
-        if (!published_for(g).empty())
-          t.header.push_back(published_for(g) + (src == "paper" ? " (paper)" : src == "corl_last" ? " (CORL last)" : " (CORL best)"));
+      t.header.push_back(groups_are_algorithms ? g : key + " " + g);
+      if (groups_are_algorithms)
+        for (const std::string& src : sources) t.header.push_back(g + source_name(src));
     }
+    const std::string single = published_for("");
+    if (!groups_are_algorithms && !single.empty())
+      for (const std::string& src : sources) t.header.push_back(single + source_name(src));
     for (const std::string& task : tasks) {
       std::vector<std::string> row{task};
+      auto published = [&](const std::string& algorithm) {
+        for (const std::string& src : sources) {
+          const PublishedScore p = published_score(src, algorithm, task);
+          row.push_back(plus_minus(p.mean, p.std));
+        }
+      };
       for (const std::string& g : group_values) {
         const auto it = groups.find({task, g});
         row.push_back(it == groups.end() ? "–" : cell_text(it->second.*field, it->second));
-        if (!groups_are_algorithms && g != group_values.front()) continue;
-        for (const std::string& src : sources)
-          if (!published_for(g).empty()) {
-            const PublishedScore p = published_score(src, published_for(g), task);
-            row.push_back(plus_minus(p.mean, p.std));
-          }
+        if (groups_are_algorithms) published(g);
       }
+      if (!groups_are_algorithms && !single.empty()) published(single);
       t.rows.push_back(std::move(row));
     }
     tables.push_back(std::move(t));
