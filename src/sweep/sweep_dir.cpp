@@ -159,7 +159,13 @@ RunPlan plan_run(const ManifestRun& run) {
   p.status = train::read_run_status(run.run_dir);
   using S = train::RunState;
   switch (p.status.state) {
-    case S::not_started: p.action = Action::start; break;
+    case S::not_started: {
+      // A directory without config.yaml: edac train was killed between making it and writing
+      // its config; it holds nothing a run wrote, so the run starts over in it.
+      std::error_code ec;
+      p.action = fs::exists(run.run_dir, ec) ? Action::restart : Action::start;
+      break;
+    }
     case S::running: p.action = Action::running; break;
     case S::failed: p.action = Action::failed; break;
     case S::unreadable: p.action = Action::unreadable; break;
