@@ -158,6 +158,7 @@ add_library(edac_engine STATIC
   src/sweep/status.cpp
   src/sweep/published_scores.cpp
   src/sweep/report.cpp
+  src/sweep/figure_data.cpp
 )
 target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(edac_engine SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})

@@ -14,6 +14,7 @@
 #include "data/d4rl.h"
 #include "io/safetensors.h"
 #include "sweep/published_scores.h"
+#include "sweep/report_data.h"
 #include "sweep/sweep_dir.h"
 #include "train/run_status.h"
 
@@ -21,30 +22,7 @@ namespace edac::sweep {
 namespace fs = std::filesystem;
 namespace {
 
-struct Stat {
-  double mean = NAN, std = NAN;
-  int n = 0;
-};
 
-// Mean and sample standard deviation (divisor n − 1; 0 for one value) of the finite values.
-Stat stat_of(const std::vector<double>& values) {
-  Stat s;
-  double sum = 0;
-  for (double v : values)
-    if (std::isfinite(v)) {
-      sum += v;
-      ++s.n;
-    }
-  if (s.n == 0) return s;
-  s.mean = sum / s.n;
-  double sq = 0;
-  for (double v : values)
-    if (std::isfinite(v)) sq += (v - s.mean) * (v - s.mean);
-  s.std = s.n > 1 ? std::sqrt(sq / (s.n - 1)) : 0.0;
-  return s;
-}
-
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 std::string fixed(double v, int digits = 1) {
   if (!std::isfinite(v)) return "–";
@@ -73,11 +51,6 @@ std::string task_of(const std::string& env_name) {
   return n.kind.empty() ? n.env : n.env + "-" + n.kind;
 }
 
-struct RunRow {
-  train::RunStatus status;
-  std::string task, group;
-  double mean_last_k = NAN;
-};
 
 // Keys that say nothing about the method: where, how fast, which seed.
 bool descriptive(const std::string& key) {
@@ -157,19 +130,7 @@ struct Table {
   }
 };
 
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
 
-std::string csv_number(double v) {
-  if (!std::isfinite(v)) return "";
-  char b[48];
-  std::snprintf(b, sizeof b, "%.6g", v);
-  return b;
-}
 
 std::vector<std::string> run_dirs_of(const std::vector<std::string>& inputs, std::vector<std::string>& notes) {
   std::vector<std::string> dirs;
@@ -398,67 +359,52 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
     write("runs.csv", runs);
   }
 
-  // Figure data. Curves: per (task, group), the seeds' scores at each evaluated update.
-  nlohmann::json curves = nlohmann::json::array();
-  std::string curves_csv = "task,group_by,group,updates,mean,std,n\n";
-  for (const auto& [k, g] : groups) {
-    std::map<long long, std::vector<double>> at;
-    for (const RunRow* r : g.runs)
-      for (const train::Evaluation& e : r->status.curve) at[e.updates].push_back(e.score);
-    nlohmann::json points = nlohmann::json::array();
-    for (const auto& [updates, scores] : at) {
-      const Stat s = stat_of(scores);
-      points.push_back({{"update", updates}, {"mean", number(s.mean)}, {"std", number(s.std)}, {"n", s.n}});
-      curves_csv += csv_field(k.first) + "," + csv_field(key) + "," + csv_field(k.second) + "," +
-                    std::to_string(updates) + "," + csv_number(s.mean) + "," + csv_number(s.std) + "," +
-                    std::to_string(s.n) + "\n";
-    }
-    curves.push_back({{"task", k.first}, {"group_by", key}, {"group", k.second}, {"points", points}});
-  }
-  // Final score against each of num_critics, eta and batch_size that varies within a task,
-  // one series per algorithm.
-  nlohmann::json versus = nlohmann::json::array();
-  std::string versus_csv = "task,x_key,x,algorithm,last_mean,last_std,best_mean,best_std,n\n";
-  for (const std::string x_key : {"num_critics", "eta", "batch_size"}) {
-    for (const std::string& task : tasks) {
-      std::map<std::string, std::map<std::string, std::vector<const RunRow*>>> series;  // algorithm -> x -> runs
-      std::set<std::string> xs;
-      for (const RunRow& r : rows) {
-        if (r.task != task) continue;
-        const auto it = r.status.config_values.find(x_key);
-        if (it == r.status.config_values.end()) continue;
-        series[r.status.config.algorithm][it->second].push_back(&r);
-        xs.insert(it->second);
+  // The tables' numbers as data (the dashboard's report page reads this, not the markdown).
+  {
+    nlohmann::json cells_json = nlohmann::json::array();
+    auto stat_json = [](const Stat& st) { return nlohmann::json{{"mean", number(st.mean)}, {"std", number(st.std)}, {"n", st.n}}; };
+    for (const auto& [k, g] : groups) {
+      const std::string alg = published_for(k.second);
+      nlohmann::json published = nlohmann::json::object();
+      for (const char* src : {"paper", "corl_last", "corl_best"}) {
+        const PublishedScore p = published_score(src, alg, k.first);
+        published[src] = {{"mean", number(p.mean)}, {"std", number(p.std)}};
       }
-      if (xs.size() < 2) continue;
-      for (const auto& [alg, by_x] : series) {
-        nlohmann::json points = nlohmann::json::array();
-        for (const auto& [x, runs] : by_x) {
-          std::vector<double> last, best;
-          for (const RunRow* r : runs) {
-            last.push_back(r->status.last_score);
-            best.push_back(r->status.best_score);
-          }
-          const Stat l = stat_of(last), b = stat_of(best);
-          points.push_back({{"x", x}, {"last_mean", number(l.mean)}, {"last_std", number(l.std)},
-                            {"best_mean", number(b.mean)}, {"best_std", number(b.std)}, {"n", l.n}});
-          versus_csv += csv_field(task) + "," + x_key + "," + csv_field(x) + "," + csv_field(alg) + "," +
-                        csv_number(l.mean) + "," + csv_number(l.std) + "," + csv_number(b.mean) + "," +
-                        csv_number(b.std) + "," + std::to_string(l.n) + "\n";
-        }
-        versus.push_back({{"task", task}, {"x_key", x_key}, {"algorithm", alg}, {"points", points}});
-      }
+      cells_json.push_back({{"task", k.first},
+                            {"group", k.second},
+                            {"last", stat_json(g.last)},
+                            {"best", stat_json(g.best)},
+                            {"last_k", stat_json(g.last_k)},
+                            {"min_updates", g.min_updates},
+                            {"max_updates", g.max_updates},
+                            {"wall_s", number(g.wall_s)},
+                            {"published_algorithm", alg},
+                            {"published", published}});
     }
+    nlohmann::json runs_json = nlohmann::json::array();
+    for (const RunRow& r : rows)
+      runs_json.push_back({{"run_dir", r.status.dir},
+                           {"task", r.task},
+                           {"group", r.group},
+                           {"algorithm", r.status.config.algorithm},
+                           {"train_seed", r.status.config.train_seed},
+                           {"state", train::run_state_name(r.status.state)},
+                           {"updates", r.status.updates_done},
+                           {"last", number(r.status.last_score)},
+                           {"best", number(r.status.best_score)},
+                           {"last_k_mean", number(r.mean_last_k)},
+                           {"wall_s", number(r.status.wall_s)}});
+    write("report.json", nlohmann::json{{"kind", "edac-report"},
+                                        {"inputs", inputs},
+                                        {"group_by", key},
+                                        {"last_k", o.last_k},
+                                        {"cells", cells_json},
+                                        {"runs", runs_json},
+                                        {"notes", notes}}
+                             .dump(1) + "\n");
   }
-  write("curves.json", nlohmann::json{{"kind", "edac-report-curves"},
-                                      {"y", "normalized_score"},
-                                      {"x", "update"},
-                                      {"band", "std across seeds"},
-                                      {"series", curves}}
-                           .dump(1) + "\n");
-  write("curves.csv", curves_csv);
-  write("final_vs.json", nlohmann::json{{"kind", "edac-report-final-vs"}, {"series", versus}}.dump(1) + "\n");
-  write("final_vs.csv", versus_csv);
+
+  write_figure_data(rows, key, write);
   return result;
 }
 

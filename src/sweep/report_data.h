@@ -1,0 +1,40 @@
+// What edac report's tables and figure data share: per-run rows and mean ± std over seeds.
+#pragma once
+#include <cmath>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "train/run_status.h"
+
+namespace edac::sweep {
+
+// Mean ± std over seeds, and how many seeds.
+struct Stat {
+  double mean = NAN, std = NAN;
+  int n = 0;
+};
+
+// Mean and sample standard deviation (divisor n − 1; 0 for one value) of the finite values.
+Stat stat_of(const std::vector<double>& values);
+
+// JSON has no NaN: those are null.
+nlohmann::json number(double v);
+std::string csv_field(const std::string& s);
+std::string csv_number(double v);  // empty for NaN
+
+// One run in a report: its status (curve included), its task and its group's value.
+struct RunRow {
+  train::RunStatus status;
+  std::string task, group;
+  double mean_last_k = NAN;
+};
+
+// Writes curves.json / .csv (learning curves per task and group, mean ± std across seeds) and
+// final_vs.json / .csv (final score against num_critics, eta and batch_size) through `write`
+// (file name, contents).
+void write_figure_data(const std::vector<RunRow>& rows, const std::string& group_key,
+                       const std::function<void(const std::string&, const std::string&)>& write);
+
+}  // namespace edac::sweep
