@@ -38,7 +38,7 @@ def status(edac, sweep_dir, env):
     return {row["id"]: row for row in json.loads(run([edac, "sweep", "status", sweep_dir, "--json"], env).stdout)}
 
 
-def sweep_file(path, dataset, cpus=1, name="slurmtest"):
+def sweep_file(path, dataset, cpus=1, name="slurmtest", epochs=10):
     with open(path, "w") as f:
         f.write(f"""name: {name}
 base:
@@ -49,7 +49,7 @@ base:
   num_hidden_layers: 2
   q_n_hidden_layers: 2
   batch_size: 32
-  num_epochs: 10
+  num_epochs: {epochs}
   num_updates_on_epoch: 40
   eval_every: 1
   eval_episodes: 2
@@ -167,6 +167,37 @@ def main():
         if len(jobs) != 1:
             fail("jobs.jsonl records more than one submission: " + str(jobs))
         print(run([edac, "sweep", "status", slurm], env).stdout)
+
+        # edac sweep cancel: scancel; the running runs checkpoint; submitting again resumes them.
+        long_spec = os.path.join(work, "long.yaml")
+        sweep_file(long_spec, dataset, name="slurmcancel", epochs=60)
+        cancel_dir = os.path.join(work, "cancel")
+        run([edac, "sweep", long_spec, "--backend", "slurm", "--dir", cancel_dir], env)
+        deadline = time.monotonic() + 60
+        while not any(r["state"] == "running" and r["updates_done"] > 0 for r in status(edac, cancel_dir, env).values()):
+            if time.monotonic() > deadline:
+                fail("no run of the second sweep got going")
+            time.sleep(0.1)
+        out = run([edac, "sweep", "cancel", cancel_dir], env).stdout
+        if not out.startswith("scancel "):
+            fail("edac sweep cancel did not scancel the job:\n" + out)
+        deadline = time.monotonic() + 60
+        while any(r["state"] == "running" or r["slurm"].startswith("COMPLETING")
+                  for r in status(edac, cancel_dir, env).values()):
+            if time.monotonic() > deadline:
+                fail("runs still running after edac sweep cancel")
+            time.sleep(0.2)
+        rows = status(edac, cancel_dir, env)
+        stopped = [r for r in rows.values() if r["state"] == "interrupted"]
+        if not stopped or any(not r["slurm"].startswith("CANCELLED") for r in rows.values()):
+            fail("after edac sweep cancel: " + json.dumps(rows, indent=1))
+        for r in stopped:
+            if not glob.glob(os.path.join(r["run_dir"], "checkpoints", "step_*.safetensors")):
+                fail(r["id"] + " was cancelled without a checkpoint")
+        again = run([edac, "sweep", long_spec, "--backend", "slurm", "--dir", cancel_dir], env).stdout
+        if "4 of 4 runs" not in again:
+            fail("the cancelled sweep was not submitted again whole:\n" + again)
+        print(f"cancel: {len(stopped)} running runs checkpointed, the sweep submitted again")
     finally:
         subprocess.run([os.path.join(repo, "scripts/slurm_cluster.sh"), "down", cluster])
     print(f"ok: 4 runs on Slurm, one requeued at update {requeued_at}, bit-identical to the local sweep; "
