@@ -238,6 +238,24 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
       g.min_updates = std::min(g.min_updates, r->status.updates_done);
       g.max_updates = std::max(g.max_updates, r->status.updates_done);
     }
+    // A cell is seeds of one method: say so when its runs differ in more than the seed, or
+    // repeat a seed (the same run reported twice, from two sweeps).
+    std::set<std::string> differing;
+    std::map<long long, int> seeds;
+    for (const RunRow* r : g.runs) {
+      ++seeds[r->status.config.train_seed];
+      for (const auto& [name, value] : r->status.config_values) {
+        if (!descriptive(name) || name == key) continue;
+        const auto first = g.runs.front()->status.config_values.find(name);
+        if (first == g.runs.front()->status.config_values.end() || first->second != value) differing.insert(name);
+      }
+    }
+    const std::string cell = k.first + " / " + key + " " + k.second;
+    if (!differing.empty())
+      notes.push_back(cell + ": its runs differ in " + join({differing.begin(), differing.end()}) +
+                      ", not only in the seed (--group-by another key to separate them)");
+    for (const auto& [seed, count] : seeds)
+      if (count > 1) notes.push_back(cell + ": train_seed " + std::to_string(seed) + " appears " + std::to_string(count) + " times");
     g.last = stat_of(last);
     g.best = stat_of(best);
     g.last_k = stat_of(lk);
@@ -331,6 +349,11 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
                        "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px}</style>\n";
     html += "<h1>edac report</h1>\n<p>Columns: " + html_escape(key) + ".</p>\n";
     for (const Table& t : tables) html += t.html();
+    if (!notes.empty()) {
+      html += "<h2>Notes</h2>\n<ul>\n";
+      for (const std::string& n : notes) html += "<li>" + html_escape(n) + "</li>\n";
+      html += "</ul>\n";
+    }
     write("report.html", html);
   }
   if (formats.count("csv")) {
