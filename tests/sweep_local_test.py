@@ -94,6 +94,10 @@ def check_bad_input(edac, work, dataset):
          ["cpus_per_run = 1000 is more than this machine's"]),
         ("bad time", base + "grid:\n  train_seed: [0]\nresources:\n  time: 2h\n", ["resources.time = '2h' is not a Slurm time"]),
         ("not YAML", "grid: [1, 2\n", ["bad.yaml:", "not valid YAML"]),
+        ("a run needing more memory than it asks for",
+         base.replace("num_critics: 2", "num_critics: 500").replace("hidden_dim: 32", "hidden_dim: 1024") +
+         "grid:\n  train_seed: [0]\nresources:\n  mem: 1G\n",
+         ["cell 1 (train_seed=0) needs about", "more than resources.mem = 1G"]),
     ]
     for name, text, expected in cases:
         path = write(os.path.join(work, "bad.yaml"), text)

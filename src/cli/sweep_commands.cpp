@@ -21,6 +21,7 @@
 #include "sweep/status.h"
 #include "train/dataset.h"
 #include "train/run_status.h"
+#include "train/train.h"
 
 namespace edac::cli {
 namespace {
@@ -52,6 +53,28 @@ void check_local_resources(const sweep::Resources& r) {
   if (static_cast<double>(r.mem_mb) > machine_mb)
     throw Error("resources.mem = " + r.mem_text + " is more than this machine's " +
                 std::to_string(static_cast<long long>(machine_mb)) + " MiB");
+}
+
+// Each run's estimated memory against what it may use: resources.mem when given, and this
+// machine's memory for the local backend (edac train checks the same when a run starts).
+void check_run_memory(const sweep::SweepSpec& spec, bool local) {
+  const double machine =
+      static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  const double requested = static_cast<double>(spec.resources.mem_mb) * 1024.0 * 1024.0;
+  auto gib = [](double bytes) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%.1f GiB", bytes / (1024.0 * 1024.0 * 1024.0));
+    return std::string(text);
+  };
+  for (const sweep::Cell& cell : spec.cells) {
+    const double needed = train::estimated_memory_bytes(cell.config);
+    std::string where = "cell " + std::to_string(cell.index) + " (" + cell.label + ")";
+    if (spec.resources.mem_mb > 0 && needed > requested)
+      throw Error(where + " needs about " + gib(needed) + " of memory, more than resources.mem = " +
+                  spec.resources.mem_text + " (raise mem, or lower num_critics, hidden_dim or batch_size)");
+    if (local && needed > machine)
+      throw Error(where + " needs about " + gib(needed) + " of memory; this machine has " + gib(machine));
+  }
 }
 
 int run_sweep(const SweepArgs& a) {
@@ -87,6 +110,7 @@ int run_sweep(const SweepArgs& a) {
   }
   if (a.backend == "local") check_local_resources(spec.resources);
   else sweep::check_slurm_resources(spec.resources);
+  check_run_memory(spec, a.backend == "local");
   sweep::check_existing_runs(spec, dir);
   // Slurm: what to submit, and whether sbatch accepts it, before anything is written.
   sweep::SlurmPlan plan;

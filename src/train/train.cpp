@@ -352,6 +352,12 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
 
 }  // namespace
 
+double estimated_memory_bytes(const TrainConfig& config) {
+  TrainConfig c = config;
+  resolve_defaults(c);
+  return algo::find_learner(c.algorithm).estimated_bytes(c, learner_context(c, env::env_spec(c.env_name)));
+}
+
 TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& hooks) {
   TrainConfig c = config;
   validate(c);

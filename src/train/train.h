@@ -46,6 +46,10 @@ TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& h
 TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::string, std::string>>& overrides,
                    const TrainHooks& hooks);
 
+// The memory the learner of `config` needs, as train() checks it against the machine before
+// starting (bytes, an estimate): for sweeps to check each run against its resources first.
+double estimated_memory_bytes(const TrainConfig& config);
+
 // The newest step checkpoint of a run directory (empty if none).
 std::string newest_checkpoint(const std::string& run_dir);
 
