@@ -215,11 +215,11 @@ add_executable(edac_tests
   tests/test_policy_api.cpp
   tests/test_train.cpp
   tests/test_run_status.cpp
-  tests/test_sweep.cpp
   tests/test_registry.cpp
   tests/test_act_process.cpp
   tests/test_act_hardening.cpp
   tests/test_safetensors_hardening.cpp
+  tests/test_sweep.cpp
 )
 target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_tests PRIVATE edac_engine GTest::gtest)
