@@ -140,17 +140,30 @@ std::map<std::string, std::string> task_runs(const std::vector<SubmittedJob>& jo
 }
 
 // squeue's view of the sweep's tasks, ended ones included while slurmctld remembers them
-// (MinJobAge): "12_3" -> "PENDING". An array's pending tasks are listed one per line with -r.
-std::map<std::string, std::string> queued_tasks(const std::vector<SubmittedJob>& jobs) {
+// (MinJobAge): "12_3" -> "PENDING". All of this user's tasks are asked for (--me) and ours kept:
+// asking for job ids, one that slurmctld has forgotten fails the whole query. An array's
+// pending tasks are listed one per line with -r. `required`: a failing squeue is an error
+// (a submission must know what is queued), else it counts as nothing known.
+std::map<std::string, std::string> queued_tasks(const std::vector<SubmittedJob>& jobs, bool required) {
   std::map<std::string, std::string> out;
-  if (jobs.empty() || !on_path("squeue")) return out;
-  std::string ids;
-  for (const SubmittedJob& j : jobs) ids += (ids.empty() ? "" : ",") + j.job_id;
-  const CommandResult r = run_command({"squeue", "-h", "-r", "-t", "all", "-j", ids, "-o", "%i|%T"});
+  if (jobs.empty()) return out;
+  if (!on_path("squeue")) {
+    if (required) throw Error("squeue is not on PATH: cannot tell which of the sweep's runs are queued");
+    return out;
+  }
+  std::set<std::string> ours;
+  for (const SubmittedJob& j : jobs) ours.insert(j.job_id);
+  const CommandResult r = run_command({"squeue", "-h", "-r", "-t", "all", "--me", "-o", "%i|%T"});
+  if (r.exit_code != 0) {
+    if (required) throw Error("squeue failed, so the sweep's queued runs are unknown: " + trimmed(r.output));
+    return out;
+  }
   std::stringstream in(r.output);
   for (std::string line; std::getline(in, line);) {
     const std::size_t bar = line.find('|');
-    if (bar != std::string::npos) out[line.substr(0, bar)] = trimmed(line.substr(bar + 1));
+    if (bar == std::string::npos) continue;
+    const std::string task = line.substr(0, bar);
+    if (ours.count(task.substr(0, task.find('_')))) out[task] = trimmed(line.substr(bar + 1));
   }
   return out;
 }
@@ -233,7 +246,7 @@ SlurmPlan plan_slurm(const Manifest& m, const std::string& edac_binary, int max_
   const auto jobs = submitted_jobs(m);
   const auto runs_of_task = task_runs(jobs);
   std::map<std::string, std::string> queued;  // run id -> task
-  const auto tasks = queued_tasks(jobs);
+  const auto tasks = queued_tasks(jobs, /*required=*/true);
   for (const auto& [task, state] : tasks)
     if (const auto it = runs_of_task.find(task); active_state(state) && it != runs_of_task.end())
       queued[it->second] = task + " " + state;
@@ -319,7 +332,7 @@ std::map<std::string, std::string> slurm_states(const Manifest& m) {
       }
     }
   }
-  for (const auto& [task, state] : queued_tasks(jobs)) {
+  for (const auto& [task, state] : queued_tasks(jobs, /*required=*/false)) {
     if (const auto it = runs_of_task.find(task); it != runs_of_task.end()) {
       out[it->second] = state + " " + task;
     } else if (task.find('[') != std::string::npos) {
@@ -335,7 +348,7 @@ std::vector<std::string> cancel_slurm(const Manifest& m) {
   std::vector<std::string> cancelled;
   const auto jobs = submitted_jobs(m);
   std::set<std::string> live;
-  for (const auto& [task, state] : queued_tasks(jobs))
+  for (const auto& [task, state] : queued_tasks(jobs, /*required=*/true))
     if (active_state(state)) live.insert(task.substr(0, task.find('_')));
   for (const std::string& id : live) {
     const CommandResult r = run_command({"scancel", id});
