@@ -164,6 +164,14 @@ add_library(edac_engine STATIC
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp
   src/bench/gemm_bench.cpp
+  src/sweep/spec.cpp
+  src/sweep/sweep_dir.cpp
+  src/sweep/local.cpp
+  src/sweep/slurm.cpp
+  src/sweep/status.cpp
+  src/sweep/published_scores.cpp
+  src/sweep/report.cpp
+  src/sweep/figure_data.cpp
 )
 target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(edac_engine SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
@@ -180,6 +188,7 @@ add_executable(edac src/cli/main.cpp src/cli/common.cpp src/cli/stop_signals.cpp
   src/cli/env_commands.cpp src/cli/dataset_commands.cpp src/cli/collect_commands.cpp src/cli/train_commands.cpp
   src/cli/policy_commands.cpp src/cli/dashboard_commands.cpp src/dashboard/server.cpp
   src/render/gl_context.cpp src/render/video_writer.cpp src/render/episode_video.cpp)
+  src/cli/policy_commands.cpp src/cli/sweep_commands.cpp)
 target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11 PkgConfig::HTTPLIB OpenGL::EGL)
 
@@ -229,6 +238,7 @@ add_executable(edac_tests
   tests/test_act_process.cpp
   tests/test_act_hardening.cpp
   tests/test_safetensors_hardening.cpp
+  tests/test_sweep.cpp
 )
 target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_tests PRIVATE edac_engine GTest::gtest)
@@ -283,7 +293,7 @@ add_test(NAME state_integrity COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DI
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/state_integrity)
 # Structured fuzzing of every input kind through the edac command (tests/fuzz/fuzz.py): a few
 # hundred seeded cases per kind, the seed printed, the corpus of past crashers replayed first.
-foreach(kind hdf5 yaml checkpoint actor act)
+foreach(kind hdf5 yaml checkpoint actor act sweep)
   add_test(NAME fuzz_${kind} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/fuzz.py
     $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/fuzz_${kind} --kinds ${kind} --cases 300)
   set_tests_properties(fuzz_${kind} PROPERTIES TIMEOUT 1200)
@@ -314,3 +324,19 @@ option(EDAC_PYTHON "Build the Python module edac (pybind11-dev, python3-dev, pyt
 if(EDAC_PYTHON)
   add_subdirectory(python)
 endif()
+# edac sweep on a one-node Slurm cluster (scripts/slurm_cluster.sh, started and stopped by the
+# test; Slurm's packages installed by scripts/setup.sh --slurm when missing): a job array of 4
+# runs, one requeued mid-run, bit-identical to the local backend; re-submission submits nothing.
+add_test(NAME sweep_slurm COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_slurm_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm)
+set_tests_properties(sweep_slurm PROPERTIES TIMEOUT 400)
+# edac sweep --backend local: bad sweep files refused before writing, Ctrl-C / cancel and resume
+# bit-identical, edac report's numbers; and every shipped sweep file under sweeps/ validates.
+add_test(NAME sweep_local COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_local_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_local)
+add_test(NAME sweep_files COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_files_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_files)
+# The Slurm backend against stand-in sinfo / squeue / sbatch / scontrol: limits and sbatch
+# failures refused before writing, the batch script's lines, TERM near the time limit requeues.
+add_test(NAME sweep_slurm_task COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/sweep_task_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm_task)
