@@ -201,10 +201,16 @@ def main():
     edac_curve = next(s for s in curves["series"] if s["group"] == "edac")
     if len(edac_curve["points"]) != 10 or any(p["n"] != 2 for p in edac_curve["points"]):
         fail("curves.json: the EDAC curve should have 10 points of 2 seeds each")
+    # The figure, through the plotting path: one line per algorithm, the published scores dashed.
+    svg = open(os.path.join(report, "curves-halfcheetah-medium.svg")).read()
+    for label in ("algorithm=edac", "algorithm=sac-n", "paper edac 65.9", "CORL sac-n"):
+        if label not in svg:
+            fail(f"curves-halfcheetah-medium.svg lacks '{label}'")
     bad = run([edac, "report", reference, "--group-by", "num_critcs", "--out", report], check=False)
     if bad.returncode != 1 or "did you mean 'num_critics'" not in bad.stdout:
         fail("--group-by with an unknown key was not refused clearly:\n" + bad.stdout)
-    print("report: last / best per algorithm match the runs' summaries; curves have 2 seeds per point")
+    print("report: last / best per algorithm match the runs' summaries; curves have 2 seeds per point; "
+          "the figure has both algorithms and the published scores")
 
 
 if __name__ == "__main__":

@@ -218,6 +218,7 @@ int run_report(const ReportArgs& a) {
   const sweep::ReportResult r = sweep::write_report(a.inputs, o);
   std::cout << r.markdown;
   for (const std::string& f : r.files) say("wrote " + f);
+  for (const std::string& w : r.warnings) say("note: " + w);
   return 0;
 }
 

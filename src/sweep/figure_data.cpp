@@ -5,6 +5,7 @@
 #include <map>
 #include <set>
 
+#include "sweep/published_scores.h"
 #include "sweep/report_data.h"
 
 namespace edac::sweep {
@@ -43,7 +44,8 @@ std::string csv_number(double v) {
 }
 
 void write_figure_data(const std::vector<RunRow>& rows, const std::string& key,
-                       const std::function<void(const std::string&, const std::string&)>& write) {
+                       const std::function<void(const std::string&, const std::string&)>& write,
+                       const std::function<void(const std::string&, const nlohmann::json&)>& draw) {
   std::map<std::pair<std::string, std::string>, std::vector<const RunRow*>> groups;
   std::set<std::string> tasks;
   for (const RunRow& r : rows) {
@@ -66,6 +68,30 @@ void write_figure_data(const std::vector<RunRow>& rows, const std::string& key,
                     std::to_string(s.n) + "\n";
     }
     curves.push_back({{"task", k.first}, {"group_by", key}, {"group", k.second}, {"points", points}});
+  }
+  // Each task's figure, in the plotting path's own format.
+  for (const std::string& task : tasks) {
+    nlohmann::json groups_json = nlohmann::json::array(), references = nlohmann::json::array();
+    std::set<std::string> algorithms;
+    for (const nlohmann::json& c : curves) {
+      if (c["task"] != task) continue;
+      nlohmann::json ids = nlohmann::json::array();
+      for (const RunRow* r : groups[{task, c["group"].get<std::string>()}]) {
+        ids.push_back(r->status.dir);
+        algorithms.insert(r->status.config.algorithm);
+      }
+      groups_json.push_back({{"name", key + "=" + c["group"].get<std::string>()}, {"runs", ids}, {"points", c["points"]}});
+    }
+    for (const std::string& alg : algorithms)
+      for (const auto& [source, label] : {std::pair{"paper", "paper"}, std::pair{"corl_last", "CORL"}}) {
+        const PublishedScore p = published_score(source, alg, task);
+        if (std::isfinite(p.mean))
+          references.push_back({{"label", std::string(label) + " " + alg + " " + csv_number(p.mean)}, {"value", p.mean}});
+      }
+    draw("curves-" + task + ".svg", {{"metric", "normalized_score"},
+                                     {"group_by", key},
+                                     {"groups", groups_json},
+                                     {"references", references}});
   }
   // Final score against each of num_critics, eta and batch_size that varies within a task,
   // one series per algorithm.

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/text.h"
+#include "dashboard/figure.h"
 #include "data/d4rl.h"
 #include "io/safetensors.h"
 #include "sweep/published_scores.h"
@@ -427,7 +428,18 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
                              .dump(1) + "\n");
   }
 
-  write_figure_data(rows, key, write);
+  // The figures through the project's one plotting path; without Node.js (or with a broken
+  // install) the tables and the figure data above still stand, and the report says why.
+  auto draw = [&](const std::string& name, const nlohmann::json& figure) {
+    const std::string path = (out / name).string();
+    try {
+      dashboard::write_curve_figure(figure, path);
+      result.files.push_back(path);
+    } catch (const Error& e) {
+      result.warnings.push_back(name + " not drawn: " + e.what());
+    }
+  };
+  write_figure_data(rows, key, write, draw);
   return result;
 }
 

@@ -4,7 +4,8 @@
 // evaluations, each as mean ± std over seeds with the seeds and updates behind it, beside the
 // paper's and CORL's published numbers. It also writes the data of the figures (learning
 // curves per group with mean ± std across seeds; final score against num_critics, eta and
-// batch_size) as JSON and CSV for the project's plotting path to draw.
+// batch_size) as JSON and CSV, and draws each task's learning curves (with the published scores
+// as reference lines) through the project's one plotting path (dashboard/figure.h).
 #pragma once
 #include <string>
 #include <vector>
@@ -21,6 +22,7 @@ struct ReportOptions {
 struct ReportResult {
   std::string markdown;            // the tables, as report.md holds them
   std::vector<std::string> files;  // everything written
+  std::vector<std::string> warnings;  // figures that could not be drawn, and why
 };
 
 // `inputs`: sweep directories (manifest.json) and run directories (config.yaml). Runs never

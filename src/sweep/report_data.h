@@ -33,8 +33,11 @@ struct RunRow {
 
 // Writes curves.json / .csv (learning curves per task and group, mean ± std across seeds) and
 // final_vs.json / .csv (final score against num_critics, eta and batch_size) through `write`
-// (file name, contents).
+// (file name, contents), and hands `draw` each task's learning-curve figure as the plotting
+// path's curve data (docs/dashboard.md#the-curve-data), with the paper's and CORL's published
+// scores of the task as reference lines, under the name curves-<task>.svg.
 void write_figure_data(const std::vector<RunRow>& rows, const std::string& group_key,
-                       const std::function<void(const std::string&, const std::string&)>& write);
+                       const std::function<void(const std::string&, const std::string&)>& write,
+                       const std::function<void(const std::string&, const nlohmann::json&)>& draw);
 
 }  // namespace edac::sweep
