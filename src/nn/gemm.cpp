@@ -117,7 +117,7 @@ class Bf16Context {
     // instead of one being made for each new count.
     const int Mp = ta || M % 32 == 0 ? M : (M + 31) / 32 * 32;
     const std::size_t a_size = static_cast<std::size_t>(Mp) * K, b_size = static_cast<std::size_t>(K) * N;
-    if (a_.size() < a_size) a_.resize(a_size);  // grows in the first update only
+    if (a_.size() < a_size) a_.resize(a_size);  // a PrecisionScope's bounds sized these already
     if (b_.size() < b_size) b_.resize(b_size);
     if (ta) pack_bf16(K, M, A, lda, a_.data()); else pack_bf16(M, K, A, lda, a_.data());
     if (Mp > M) std::fill(a_.begin() + static_cast<std::ptrdiff_t>(M) * K, a_.begin() + static_cast<std::ptrdiff_t>(a_size), 0);
