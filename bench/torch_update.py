@@ -82,6 +82,14 @@ class Actor(nn.Module):
         return t, log_prob
 
 
+def random_data(a):
+    """A random dataset to sample batches from, as `edac bench update` makes one."""
+    rows = max(4 * a.batch, 50000)
+    return rows, {"obs": torch.rand(rows, a.obs_dim) * 2 - 1, "act": torch.rand(rows, a.act_dim) * 2 - 1,
+                  "rew": torch.rand(rows) * 2 - 1, "next": torch.rand(rows, a.obs_dim) * 2 - 1,
+                  "done": (torch.arange(rows) % 100 == 0).float()}
+
+
 def cql_update_function(a, hidden):
     """One CQL update of CORL's MuJoCo settings, on random data of the bench's shapes."""
     B, A, n = a.batch, a.act_dim, 10
@@ -96,10 +104,7 @@ def cql_update_function(a, hidden):
     critic_opt = torch.optim.Adam(critics.parameters(), lr=3e-4)
     alpha_opt = torch.optim.Adam([log_alpha], lr=3e-5)
     gamma, tau, target_entropy, weight, temp = 0.99, 5e-3, -float(A), 10.0, 1.0
-    rows = max(4 * B, 50000)
-    data = {"obs": torch.rand(rows, a.obs_dim) * 2 - 1, "act": torch.rand(rows, A) * 2 - 1,
-            "rew": torch.rand(rows) * 2 - 1, "next": torch.rand(rows, a.obs_dim) * 2 - 1,
-            "done": (torch.arange(rows) % 100 == 0).float()}
+    rows, data = random_data(a)
     uniform_log_density = A * math.log(0.5)
 
     def update():
@@ -177,14 +182,7 @@ def main():
     alpha_opt = torch.optim.Adam([log_alpha], lr=3e-4)
     gamma, tau, target_entropy = 0.99, 5e-3, -float(A)
 
-    rows = max(4 * B, 50000)
-    data = {
-        "obs": torch.rand(rows, a.obs_dim) * 2 - 1,
-        "act": torch.rand(rows, A) * 2 - 1,
-        "rew": torch.rand(rows) * 2 - 1,
-        "next": torch.rand(rows, a.obs_dim) * 2 - 1,
-        "done": (torch.arange(rows) % 100 == 0).float(),
-    }
+    rows, data = random_data(a)
 
     def update():
         idx = torch.randint(0, rows, (B,))
