@@ -455,7 +455,7 @@ TEST(BehaviourCloning, FitsTheDatasetActionsMeanAndSpread) {
   for (int k = 0; k < 1500; ++k) {
     const BanditData d = bandit_batch(rng, 128);
     const auto m = bc.update(algo::Batch<float>{d.obs, d.act, d.rew, d.next, d.term});
-    EXPECT_EQ(m[0].first, "actor_loss");
+    EXPECT_STREQ(m[0].first, "actor_loss");
     if (k == 0) first_loss = m[0].second;
     last_loss = m[0].second;
   }
