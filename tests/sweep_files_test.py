@@ -19,6 +19,7 @@ EXPECTED_RUNS = {
     "ablation-temperature.yaml": 12,  # learned, fixed, floored x 4 seeds
     "datasets.yaml": 20,              # 5 halfcheetah datasets x 4 seeds
     "first-real-sweep.yaml": 4,       # EDAC and SAC-N x seeds 0, 1
+    "precision-bf16-vs-fp32.yaml": 4,  # fp32 and bf16 x seeds 0, 1
 }
 
 
