@@ -2,6 +2,8 @@
 
 #include <sched.h>
 
+#include <chrono>
+
 #include "core/error.h"
 
 namespace edac {
@@ -50,9 +52,28 @@ void ThreadPool::work_on_current_job(int thread_index) {
   }
 }
 
+namespace {
+
+// Waits up to ~100 µs for `done()` by spinning before the caller sleeps: jobs come back to back
+// (an update's phases, a vector env's steps), and waking a sleeping thread costs tens of
+// microseconds, more than many tasks take, on a virtual machine most of all.
+template <class Done>
+void spin_briefly(const Done& done) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(100);
+  for (int k = 0; !done(); ++k) {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+    if (k % 64 == 63 && std::chrono::steady_clock::now() > until) return;
+  }
+}
+
+}  // namespace
+
 void ThreadPool::worker_loop(int thread_index) {
   std::size_t seen_generation = 0;
   for (;;) {
+    spin_briefly([&] { return posted_generation_.load(std::memory_order_acquire) != seen_generation; });
     {
       std::unique_lock<std::mutex> lock(mutex_);
       wake_.wait(lock, [&] { return stopping_ || generation_ != seen_generation; });
@@ -60,9 +81,9 @@ void ThreadPool::worker_loop(int thread_index) {
       seen_generation = generation_;
     }
     work_on_current_job(thread_index);
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (--busy_workers_ == 0) done_.notify_one();
+    if (busy_workers_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+      const std::lock_guard<std::mutex> lock(mutex_);  // the caller checks under the lock, then sleeps
+      done_.notify_one();
     }
   }
 }
@@ -79,15 +100,17 @@ void ThreadPool::run(std::size_t count, TaskRef task) {
     job_count_ = count;
     next_task_.store(0);
     first_error_ = nullptr;
-    busy_workers_ = static_cast<int>(workers_.size());
+    busy_workers_.store(static_cast<int>(workers_.size()), std::memory_order_relaxed);
     ++generation_;
+    posted_generation_.store(generation_, std::memory_order_release);
   }
   wake_.notify_all();
   work_on_current_job(0);
+  spin_briefly([&] { return busy_workers_.load(std::memory_order_acquire) == 0; });
   std::exception_ptr error;
   {
     std::unique_lock<std::mutex> lock(mutex_);
-    done_.wait(lock, [&] { return busy_workers_ == 0; });
+    done_.wait(lock, [&] { return busy_workers_.load(std::memory_order_acquire) == 0; });
     job_ = nullptr;
     error = first_error_;
     first_error_ = nullptr;
