@@ -82,6 +82,21 @@ class Actor(nn.Module):
         return t, log_prob
 
 
+def critics_and_targets(n, a, hidden):
+    """n critics and their frozen target copy."""
+    critics, targets = Critics(n, a.obs_dim, a.act_dim, hidden), Critics(n, a.obs_dim, a.act_dim, hidden)
+    targets.load_state_dict(critics.state_dict())
+    for q in targets.parameters():
+        q.requires_grad_(False)
+    return critics, targets
+
+
+def polyak(targets, critics, tau):
+    with torch.no_grad():
+        for t, c in zip(targets.parameters(), critics.parameters()):
+            t.mul_(1 - tau).add_(c, alpha=tau)
+
+
 def random_data(a):
     """A random dataset to sample batches from, as `edac bench update` makes one."""
     rows = max(4 * a.batch, 50000)
@@ -94,11 +109,7 @@ def cql_update_function(a, hidden):
     """One CQL update of CORL's MuJoCo settings, on random data of the bench's shapes."""
     B, A, n = a.batch, a.act_dim, 10
     actor = Actor(a.obs_dim, A, hidden)
-    critics = Critics(2, a.obs_dim, A, hidden)
-    targets = Critics(2, a.obs_dim, A, hidden)
-    targets.load_state_dict(critics.state_dict())
-    for q in targets.parameters():
-        q.requires_grad_(False)
+    critics, targets = critics_and_targets(2, a, hidden)
     log_alpha = torch.zeros((), requires_grad=True)
     actor_opt = torch.optim.Adam(actor.parameters(), lr=3e-5)
     critic_opt = torch.optim.Adam(critics.parameters(), lr=3e-4)
@@ -140,9 +151,7 @@ def cql_update_function(a, hidden):
         critic_opt.zero_grad()
         critic_loss.backward()
         critic_opt.step()
-        with torch.no_grad():
-            for t, c in zip(targets.parameters(), critics.parameters()):
-                t.mul_(1 - tau).add_(c, alpha=tau)
+        polyak(targets, critics, tau)
 
     return update
 
@@ -171,11 +180,7 @@ def main():
         raise SystemExit(f"torch_update.py: no PyTorch update for '{a.algorithm}' (edac, sac-n, cql)")
 
     actor = Actor(a.obs_dim, A, hidden)
-    critics = Critics(N, a.obs_dim, A, hidden)
-    targets = Critics(N, a.obs_dim, A, hidden)
-    targets.load_state_dict(critics.state_dict())
-    for q in targets.parameters():
-        q.requires_grad_(False)
+    critics, targets = critics_and_targets(N, a, hidden)
     log_alpha = torch.zeros((), requires_grad=True)
     actor_opt = torch.optim.Adam(actor.parameters(), lr=3e-4)
     critic_opt = torch.optim.Adam(critics.parameters(), lr=3e-4)
@@ -214,9 +219,7 @@ def main():
         critic_opt.zero_grad()  # also drops what the actor loss put into the critics
         critic_loss.backward()
         critic_opt.step()
-        with torch.no_grad():
-            for t, c in zip(targets.parameters(), critics.parameters()):
-                t.mul_(1 - tau).add_(c, alpha=tau)
+        polyak(targets, critics, tau)
 
     run(a, update)
 
