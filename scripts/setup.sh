@@ -53,6 +53,7 @@ packages=(
 # The tests of the dashboard's page: Chromium driven by Playwright (web/node_modules, npm ci).
 if [ "$target" = all ]; then
   packages+=(chromium)
+  packages+=(gdb)  # the fuzzer's hang reports: every thread's stack before the process is killed
   command -v npm > /dev/null || packages+=(npm)  # a Node.js from elsewhere brings its own npm
 fi
 [ "$with_torch" = 1 ] && packages+=(python3-torch python3-numpy libopenblas0-pthread libopenblas0-openmp)

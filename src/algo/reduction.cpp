@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "core/number_text.h"
 
 namespace edac::algo {
 namespace {
@@ -12,14 +13,8 @@ namespace {
 const char* kValidForms = "min, mean, mean-K (mean − K·std, K ≥ 0), median, softmin-T or exponential-T (T > 0)";
 
 double parse_parameter(const std::string& name, const std::string& text) {
-  std::size_t used = 0;
   double value = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size() || !std::isfinite(value))
+  if (!read_finite_number(text, value))
     throw Error("reduction '" + name + "': '" + text + "' is not a number; valid forms: " + kValidForms);
   return value;
 }

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/number_text.h"
 #include "train/train.h"
 
 namespace edac::cli {
@@ -16,14 +17,9 @@ namespace {
 CLI::Validator sign_check(bool zero_allowed) {
   return CLI::Validator(
       [zero_allowed](std::string& text) -> std::string {
-        std::size_t used = 0;
         double value = 0;
-        try {
-          value = std::stod(text, &used);
-        } catch (const std::exception&) {
-          return std::string();
-        }
-        if (used != text.size() || (zero_allowed ? value >= 0 : value > 0)) return std::string();
+        const std::size_t used = read_number_prefix(text, value);
+        if (used == 0 || used != text.size() || (zero_allowed ? value >= 0 : value > 0)) return std::string();
         return std::string(zero_allowed ? "must be ≥ 0" : "must be > 0") + ", got " + text;
       },
       zero_allowed ? "NONNEGATIVE" : "POSITIVE");

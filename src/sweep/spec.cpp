@@ -11,9 +11,11 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "core/number_text.h"
 #include "core/text.h"
 #include "data/d4rl.h"
 #include "train/resolve.h"
+#include "train/value_parse.h"
 
 namespace edac::sweep {
 namespace fs = std::filesystem;
@@ -128,13 +130,7 @@ Resources read_resources(const YAML::Node& node, const std::string& file) {
     const std::string value = scalar_text(kv.second, at, key);
     if (key == "cpus_per_run") {
       long long n = 0;
-      std::size_t used = 0;
-      try {
-        n = std::stoll(value, &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != value.size() || n < 1 || n > 1024)
+      if (!train::parse_integer(value, n) || n < 1 || n > 1024)
         throw Error(at + ": resources.cpus_per_run = '" + printable(value) + "' must be a whole number in [1, 1024]");
       r.cpus_per_run = static_cast<int>(n);
     } else if (key == "mem") {
@@ -221,13 +217,8 @@ Cell resolve_cell(int index, const Entry& keys, const std::string& base_preset, 
 }  // namespace
 
 long long parse_memory_mb(const std::string& text, const std::string& at) {
-  std::size_t used = 0;
   double value = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
+  const std::size_t used = read_number_prefix(text, value);
   const std::string unit = used > 0 ? text.substr(used) : "";
   double factor = 0;
   if (unit.empty() || unit == "M" || unit == "MB") factor = 1;

@@ -1,5 +1,7 @@
 #include "train/value_parse.h"
 
+#include "core/number_text.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -23,14 +25,11 @@ bool parse_real(const std::string& text, double& out) {
   const std::string t = lower(text);
   if (t == ".inf" || t == "+.inf" || t == "inf") return out = INFINITY, true;
   if (t == "-.inf" || t == "-inf") return out = -INFINITY, true;
-  if (t.empty()) return false;
-  std::size_t used = 0;
-  try {
-    out = std::stod(text, &used);
-  } catch (const std::exception&) {
-    return false;
-  }
-  return used == text.size() && !std::isnan(out);
+  double v = 0;
+  const std::size_t used = read_number_prefix(text, v);
+  if (used == 0 || used != text.size() || std::isnan(v)) return false;
+  out = v;
+  return true;
 }
 
 bool parse_integer(const std::string& text, long long& out) {

@@ -90,8 +90,9 @@ def main():
                 os.makedirs(saved, exist_ok=True)
                 for path in inputs:
                     shutil.copy(path, os.path.join(saved, "seed%d-case%d%s" % (seed, case, kind.suffix)))
-                failures.append("%s case %d (%s): %s: %s" % (name, case, what, outcome, detail[-600:]))
-                print("  %s case %d (%s): %s\n    %s" % (name, case, what, outcome, detail[-600:]), flush=True)
+                detail = detail[-12000:] if outcome == harness.Outcome.HANG else detail[-600:]
+                failures.append("%s case %d (%s): %s: %s" % (name, case, what, outcome, detail))
+                print("  %s case %d (%s): %s\n    %s" % (name, case, what, outcome, detail), flush=True)
             case += 1
         rows.append((name, case, counts, corpus, time.monotonic() - start))
         print("%s: %d cases in %.0f s" % (name, case, time.monotonic() - start), flush=True)

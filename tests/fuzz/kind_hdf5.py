@@ -171,7 +171,7 @@ class Hdf5Kind:
         for command in self.commands(path, env, train):
             outcome, rc, output = harness.run(command, self.timeout)
             if outcome in (harness.Outcome.CRASH, harness.Outcome.HANG):
-                return outcome, " ".join(command[1:3]) + ": " + output[-800:]
+                return outcome, " ".join(command[1:3]) + ": " + harness.report_tail(outcome, output)
             if outcome == harness.Outcome.CLEAN and worst[0] == harness.Outcome.ACCEPTED:
                 worst = (outcome, output.strip().splitlines()[-1] if output.strip() else "")
         return worst

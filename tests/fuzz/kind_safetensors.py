@@ -179,11 +179,11 @@ class ActorKind:
         if outcome != harness.Outcome.ACCEPTED:
             worst = (outcome, output.strip().splitlines()[-1] if output.strip() else "")
             if outcome in (harness.Outcome.CRASH, harness.Outcome.HANG):
-                return outcome, "eval: " + output[-800:]
+                return outcome, "eval: " + harness.report_tail(outcome, output)
         lines = b"[" + b", ".join([b"0.1"] * 11) + b"]\n"
         outcome, rc, output = harness.run([self.edac, "act", path], self.timeout, stdin=lines * 2)
         if outcome in (harness.Outcome.CRASH, harness.Outcome.HANG):
-            return outcome, "act: " + output[-800:]
+            return outcome, "act: " + harness.report_tail(outcome, output)
         if outcome == harness.Outcome.ACCEPTED:
             # (eval may still refuse what act runs: act needs no environment, so metadata 'env' is not read.)
             problem = check_answers(output.encode(), 2, 3)
