@@ -3,6 +3,8 @@
 #include <edac/policy.h>
 #include <gtest/gtest.h>
 
+#include "expect_text.h"
+
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -24,7 +26,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-#define EXPECT_CONTAINS(text, part) EXPECT_NE(std::string(text).find(part), std::string::npos) << (text)
 
 std::string scratch_path(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("edac_test_act_hardening_" + std::to_string(::getpid()));

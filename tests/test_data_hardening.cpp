@@ -3,9 +3,12 @@
 // episodes, and a seeded mutation run over truncated and bit-flipped files. Every case ends in
 // a result or an edac::Error naming the file, never a crash or another exception type.
 #include <gtest/gtest.h>
+
+#include "expect_text.h"
 #include <hdf5.h>
 #include <signal.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -68,8 +71,6 @@ std::string error_of(const std::function<void()>& action) {
   return "";
 }
 
-#define EXPECT_CONTAINS(haystack, needle) \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) << "expected '" << (needle) << "' in: '" << (haystack) << "'"
 
 // A file written with the raw HDF5 API (contiguous datasets, as h5py writes without options).
 struct RawFile {
@@ -195,6 +196,15 @@ TEST(DataHardening, HardLinkCyclesAreWalkedOnceLikeH5pyVisititems) {
   EXPECT_EQ(count_keys_with_prefix(d, "metadata/loop"), 0);
   EXPECT_EQ(d.metadata.at("algorithm"), "SAC");
   EXPECT_EQ(error_of([&] { read_validate_and_summarise(path); }), "");
+}
+
+TEST(DataHardening, AFifoOrDeviceIsRefusedWithoutWaitingForAWriter) {
+  const TestDir dir("fifo");
+  const std::string fifo = (dir / "hopper-medium-v2.hdf5").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  // Opening a FIFO with no writer blocks forever: the check must come before any open.
+  EXPECT_CONTAINS(error_of([&] { data::read_dataset(fifo); }), fifo + ": not a regular file");
+  EXPECT_CONTAINS(error_of([&] { data::read_dataset("/dev/null"); }), "/dev/null: not a regular file");
 }
 
 TEST(DataHardening, GroupsNestedTooDeepAreAnErrorNotAStackOverflow) {

@@ -3,6 +3,8 @@
 // overlap or leave gaps, and metadata that is not text.
 #include <gtest/gtest.h>
 
+#include "expect_text.h"
+
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -49,7 +51,6 @@ std::string read_error(const std::string& path) {
 
 std::string floats(int n) { return std::string(static_cast<std::size_t>(n) * 4, '\0'); }
 
-#define EXPECT_CONTAINS(text, part) EXPECT_NE(std::string(text).find(part), std::string::npos) << (text)
 
 TEST(SafetensorsReader, ACraftedWellFormedFileReads) {
   const auto path = crafted_file("good.safetensors",

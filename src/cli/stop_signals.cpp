@@ -27,7 +27,12 @@ void take_stop_signals_on_own_thread() {
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
   if (pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0) throw Error("cannot block SIGINT/SIGTERM");
-  std::thread([set] {
+  // Returns once the thread runs its own code: a fork() while a new thread is still starting
+  // (allocating under the allocator's lock) can leave the child a locked heap, and reading a
+  // dataset forks (data/dataset.cpp). Under AddressSanitizer that child hung, 1 run in ~300.
+  std::atomic<bool> running{false};
+  std::thread([set, &running] {
+    running.store(true);
     for (;;) {
       int signal = 0;
       if (sigwait(&set, &signal) != 0) continue;
@@ -43,6 +48,7 @@ void take_stop_signals_on_own_thread() {
       if (first_signal.exchange(signal) != 0) std::_Exit(128 + signal);
     }
   }).detach();
+  while (!running.load()) std::this_thread::yield();
 }
 
 int stop_signal() {

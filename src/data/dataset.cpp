@@ -1,10 +1,15 @@
 #include "data/dataset.h"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -79,13 +84,35 @@ void read_in_child_first(const std::string& path) {
     ::_exit(code);  // no destructors, exit handlers or leak report: the parent goes on
   }
   ::close(pipe_fds[1]);
+  // A child that neither answers nor ends in time is stopped and the file read in this process,
+  // as it would be without the probe: a fork() copies only the forking thread, so a lock that
+  // another thread held at that moment (a library's, the heap's) stays locked in the child.
+  std::error_code ec;
+  const auto bytes = std::filesystem::file_size(path, ec);
+  const int timeout_ms = 30000 + (ec ? 0 : static_cast<int>(std::min<std::uintmax_t>(bytes / 20000, 600000)));
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   std::string message;
-  char buffer[4096];
-  for (ssize_t n; (n = ::read(pipe_fds[0], buffer, sizeof buffer)) > 0;) message.append(buffer, static_cast<std::size_t>(n));
+  bool answered = false;
+  for (char buffer[4096];;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    pollfd ready{pipe_fds[0], POLLIN, 0};
+    const int polled = ::poll(&ready, 1, static_cast<int>(std::max<std::int64_t>(0, left.count())));
+    if (polled < 0 && errno == EINTR) continue;
+    if (polled <= 0) break;  // timed out (or cannot poll): stop the probe
+    const ssize_t n = ::read(pipe_fds[0], buffer, sizeof buffer);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      answered = true;  // the child closed its end: it has ended
+      break;
+    }
+    message.append(buffer, static_cast<std::size_t>(n));
+  }
   ::close(pipe_fds[0]);
+  if (!answered) ::kill(child, SIGKILL);
   int status = 0;
   while (::waitpid(child, &status, 0) < 0 && errno == EINTR) {
   }
+  if (!answered) return;
   if (WIFSIGNALED(status))
     throw Error(path + ": the HDF5 library crashed reading this file (" + ::strsignal(WTERMSIG(status)) +
                 "): it is damaged; a file from D4RL can be downloaded again, one of edac's made again");
@@ -97,6 +124,10 @@ void read_in_child_first(const std::string& path) {
 D4rlDataset read_dataset(const std::string& path) {
   std::error_code ec;  // (a path too long to stat is read_in_process's to report)
   const std::string file = std::filesystem::is_directory(path, ec) ? path + "/data/main_data.hdf5" : path;
+  // Opening a FIFO waits for a writer: a pipe or device is refused before anything opens it.
+  const auto kind = std::filesystem::status(file, ec).type();
+  if (!ec && kind != std::filesystem::file_type::regular)
+    throw Error(file + ": not a regular file (a dataset is an HDF5 file or a Minari directory)");
   if (!has_checksummed_headers(file)) read_in_child_first(path);
   return read_in_process(path);
 }
