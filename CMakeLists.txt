@@ -123,6 +123,7 @@ add_library(edac_engine STATIC
   src/data/minari.cpp
   src/data/dataset.cpp
   src/data/published.cpp
+  src/data/published_scores.cpp
   src/env/environment.cpp
   src/env/half_cheetah.cpp
   src/env/hopper.cpp
@@ -160,6 +161,7 @@ add_library(edac_engine STATIC
   src/dashboard/rollout_view.cpp
   src/dashboard/checkpoint_critics.cpp
   src/dashboard/critics_panel.cpp
+  src/dashboard/reports.cpp
   src/bench/update_bench.cpp
   src/bench/env_bench.cpp
   src/bench/data_bench.cpp
@@ -169,7 +171,6 @@ add_library(edac_engine STATIC
   src/sweep/local.cpp
   src/sweep/slurm.cpp
   src/sweep/status.cpp
-  src/sweep/published_scores.cpp
   src/sweep/report.cpp
   src/sweep/figure_data.cpp
 )
@@ -314,9 +315,11 @@ add_test(NAME dashboard_bundle_current COMMAND /bin/sh -c
   "node build.mjs '${CMAKE_CURRENT_BINARY_DIR}/web-dist' && cmp dist/dashboard.js '${CMAKE_CURRENT_BINARY_DIR}/web-dist/dashboard.js' && cmp dist/plot.mjs '${CMAKE_CURRENT_BINARY_DIR}/web-dist/plot.mjs'"
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/web)
 # edac render: MuJoCo's renderer on Mesa's surfaceless EGL, ffmpeg; ffprobe counts the frames.
+add_test(NAME dashboard_video COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/dashboard/video_test.py
+  $<TARGET_FILE:edac> ${CMAKE_CURRENT_BINARY_DIR}/dashboard_video)
 add_test(NAME render_video COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/dashboard/render_test.py
   $<TARGET_FILE:edac> ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/render_video)
-set_tests_properties(dashboard_server dashboard_plot dashboard_browser dashboard_bundle_current render_video PROPERTIES TIMEOUT 120)
+set_tests_properties(dashboard_server dashboard_plot dashboard_browser dashboard_bundle_current dashboard_video render_video PROPERTIES TIMEOUT 120)
 
 # The Python module `edac` (python/, docs/python.md): built when pybind11 and NumPy are found.
 option(EDAC_PYTHON "Build the Python module edac (pybind11-dev, python3-dev, python3-numpy)" ON)

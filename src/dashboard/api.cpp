@@ -13,6 +13,7 @@
 #include "dashboard/curves.h"
 #include "dashboard/critics_panel.h"
 #include "dashboard/pose.h"
+#include "dashboard/reports.h"
 #include "dashboard/rollout_view.h"
 #include "io/state_file.h"
 #include "dashboard/run_files.h"
@@ -171,6 +172,19 @@ Response critics_response(const std::string& root, const std::string& run_id, co
             dump(critics_panel(t.run, t.checkpoint_path, row_value, static_cast<int>(std::clamp(dim_value, -1LL, 1LL << 20)), 41))};
   } catch (const Error& e) {  // a bad row or dimension, no critics, the dataset not found
     return error_response(400, e.what());
+  }
+}
+
+Response sweeps_response(const std::string& root) {
+  return {200, "application/json", dump(sweep_list(root, find_runs(root)))};
+}
+
+Response report_response(const std::string& root, const std::string& id) {
+  if (id.empty()) return error_response(400, "no report: add ?id=FOLDER (one of /api/sweeps' reports)");
+  try {
+    return {200, "application/json", dump(report_view(root, find_runs(root), id))};
+  } catch (const BadReportRequest& e) {
+    return error_response(400, e.what(), e.valid());
   }
 }
 

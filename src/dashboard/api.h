@@ -6,6 +6,8 @@
 //   GET /api/pose?env=E[&JOINT=RADIANS...]  the robot posed by MuJoCo (pose.h)
 //   GET /api/rollout?run=ID[&checkpoint=NAME][&seed=S]  one episode of a checkpoint (rollout_view.h)
 //   GET /api/critics?run=ID[&checkpoint=NAME][&row=R][&dim=D]   every critic along one action dimension
+//   GET /api/sweeps                         the sweep and report folders under the root (reports.h)
+//   GET /api/report?id=ID                   a report's tables and figures (reports.h)
 //   GET /files/RUN_ID/FILE                  a file of a run (run_files.h), else 404
 #pragma once
 #include <cstdint>
@@ -54,6 +56,13 @@ std::variant<RolloutTarget, Response> rollout_target(const std::string& root, co
 // 400 for a bad number, row, dimension, or a checkpoint without critics.
 Response critics_response(const std::string& root, const std::string& run_id, const std::string& checkpoint,
                           const std::string& row, const std::string& dim);
+
+// {"sweeps": [...]} (reports.h's sweep_list).
+Response sweeps_response(const std::string& root);
+
+// The report in folder `id` (reports.h's report_view); 400 with the valid ids for an unknown
+// one, 400 naming the file for one that is not edac report's.
+Response report_response(const std::string& root, const std::string& id);
 
 // {"error": message} with `status`: for the server's own routes.
 Response error_json(int status, const std::string& message);

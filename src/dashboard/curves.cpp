@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <set>
 
 #include "core/text.h"
+#include "data/published_scores.h"
 
 namespace edac::dashboard {
 
@@ -16,18 +18,22 @@ std::vector<nlohmann::json> metric_rows(const IndexedRun& run) {
   return train::read_complete_jsonl_rows((std::filesystem::path(run.dir) / "metrics.jsonl").string());
 }
 
-// (update, value) of each row that logged `metric` as a finite number.
-std::vector<std::pair<double, double>> series(const IndexedRun& run, const std::string& metric) {
-  std::vector<std::pair<double, double>> points;
+// (update, value) of each row that logged `metric` as a finite number at a whole number of
+// updates (what edac train writes; anything else is not a point of a learning curve).
+std::vector<std::pair<long long, double>> series(const IndexedRun& run, const std::string& metric) {
+  std::vector<std::pair<long long, double>> points;
   for (const nlohmann::json& row : metric_rows(run)) {
     const auto u = row.find("updates");
     const auto v = row.find(metric);
     if (u == row.end() || v == row.end() || !u->is_number() || !v->is_number()) continue;
-    const double value = v->get<double>();
-    if (std::isfinite(value)) points.emplace_back(u->get<double>(), value);
+    const double update = u->get<double>(), value = v->get<double>();
+    if (!std::isfinite(value) || !(std::abs(update) < 9e15) || update != std::floor(update)) continue;
+    points.emplace_back(u->is_number_integer() ? u->get<long long>() : static_cast<long long>(update), value);
   }
   return points;
 }
+
+nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 BadCurveRequest unknown(const std::string& what, const std::string& name, const std::set<std::string>& valid) {
   const std::vector<std::string> names(valid.begin(), valid.end());
@@ -38,6 +44,50 @@ BadCurveRequest unknown(const std::string& what, const std::string& name, const 
 }
 
 }  // namespace
+
+MeanStd mean_std(const std::vector<double>& values) {
+  MeanStd s;
+  double sum = 0;
+  for (double v : values)
+    if (std::isfinite(v)) {
+      sum += v;
+      ++s.n;
+    }
+  if (s.n == 0) return s;
+  s.mean = sum / s.n;
+  double sq = 0;
+  for (double v : values)
+    if (std::isfinite(v)) sq += (v - s.mean) * (v - s.mean);
+  s.std = s.n > 1 ? std::sqrt(sq / (s.n - 1)) : 0.0;
+  return s;
+}
+
+nlohmann::json band_points(const std::map<long long, std::vector<double>>& values) {
+  nlohmann::json points = nlohmann::json::array();
+  for (const auto& [update, at_update] : values) {
+    const MeanStd s = mean_std(at_update);
+    points.push_back({{"update", update}, {"mean", number_or_null(s.mean)}, {"std", number_or_null(s.std)}, {"n", s.n}});
+  }
+  return points;
+}
+
+nlohmann::json published_references(const std::string& task, const std::set<std::string>& algorithms) {
+  // The sources a learning curve is held against: where the paper's runs ended, and where
+  // CORL's reproduction's seed-averaged curve ended.
+  static const std::pair<const char*, const char*> sources[] = {{"paper", "paper"}, {"corl_last", "CORL"}};
+  nlohmann::json references = nlohmann::json::array();
+  for (const std::string& algorithm : algorithms)
+    for (const auto& [source, label] : sources) {
+      const data::PublishedScore p = data::published_score(source, algorithm, task);
+      if (!std::isfinite(p.mean)) continue;
+      char value[48];
+      std::snprintf(value, sizeof value, "%.6g", p.mean);
+      std::string text = label;
+      text += " " + algorithm + " " + value;
+      references.push_back({{"label", text}, {"value", p.mean}, {"source", source}, {"algorithm", algorithm}});
+    }
+  return references;
+}
 
 std::vector<std::string> metric_names(const IndexedRun& run) {
   std::set<std::string> names;
@@ -66,7 +116,7 @@ nlohmann::json curve_data(const std::vector<IndexedRun>& runs, const std::string
   struct Group {
     std::string name;
     std::vector<std::string> run_ids;
-    std::map<double, std::vector<double>> values;  // update -> one value per run
+    std::map<long long, std::vector<double>> values;  // update -> one value per run
   };
   std::vector<Group> groups;
   for (const IndexedRun& run : runs) {
@@ -85,19 +135,18 @@ nlohmann::json curve_data(const std::vector<IndexedRun>& runs, const std::string
   out["metric"] = metric;
   out["group_by"] = group_by.empty() ? nlohmann::json() : nlohmann::json(group_by);
   out["groups"] = nlohmann::json::array();
-  for (const Group& g : groups) {
-    nlohmann::json points = nlohmann::json::array();
-    for (const auto& [update, values] : g.values) {
-      const double n = static_cast<double>(values.size());
-      double mean = 0;
-      for (double v : values) mean += v / n;
-      double sq = 0;
-      for (double v : values) sq += (v - mean) * (v - mean);
-      const double std_dev = values.size() > 1 ? std::sqrt(sq / (n - 1)) : 0.0;
-      points.push_back({{"update", update}, {"mean", mean}, {"std", std_dev}, {"n", values.size()}});
-    }
-    out["groups"].push_back({{"name", g.name}, {"runs", g.run_ids}, {"points", points}});
+  for (const Group& g : groups) out["groups"].push_back({{"name", g.name}, {"runs", g.run_ids}, {"points", band_points(g.values)}});
+
+  // The published scores, where the runs are of one task: a figure of several tasks has no one
+  // line to hold them against.
+  std::set<std::string> tasks, algorithms;
+  for (const IndexedRun& run : runs) {
+    if (run.status.state == train::RunState::unreadable || run.status.config_values.empty()) continue;
+    tasks.insert(data::published_task(run.status.config.env_name));
+    algorithms.insert(run.status.config.algorithm);
   }
+  out["references"] = metric == "normalized_score" && tasks.size() == 1 ? published_references(*tasks.begin(), algorithms)
+                                                                         : nlohmann::json::array();
   return out;
 }
 

@@ -89,6 +89,10 @@ Server::Server(const ServerOptions& options) : impl_(std::make_unique<Impl>()) {
     for (std::size_t i = 0; i < req.get_param_value_count("run"); ++i) ids.push_back(req.get_param_value("run", i));
     reply(res, curves_response(root, req.get_param_value("metric"), req.get_param_value("group_by"), ids));
   });
+  s.http.Get("/api/sweeps", [root](const httplib::Request&, httplib::Response& res) { reply(res, sweeps_response(root)); });
+  s.http.Get("/api/report", [root](const httplib::Request& req, httplib::Response& res) {
+    reply(res, report_response(root, req.get_param_value("id")));
+  });
   s.http.Get("/api/pose", [](const httplib::Request& req, httplib::Response& res) {
     std::map<std::string, std::string> angles;
     for (const auto& [key, value] : req.params)

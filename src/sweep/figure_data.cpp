@@ -5,27 +5,9 @@
 #include <map>
 #include <set>
 
-#include "sweep/published_scores.h"
 #include "sweep/report_data.h"
 
 namespace edac::sweep {
-
-Stat stat_of(const std::vector<double>& values) {
-  Stat s;
-  double sum = 0;
-  for (double v : values)
-    if (std::isfinite(v)) {
-      sum += v;
-      ++s.n;
-    }
-  if (s.n == 0) return s;
-  s.mean = sum / s.n;
-  double sq = 0;
-  for (double v : values)
-    if (std::isfinite(v)) sq += (v - s.mean) * (v - s.mean);
-  s.std = s.n > 1 ? std::sqrt(sq / (s.n - 1)) : 0.0;
-  return s;
-}
 
 nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
@@ -59,19 +41,19 @@ void write_figure_data(const std::vector<RunRow>& rows, const std::string& key,
     std::map<long long, std::vector<double>> at;
     for (const RunRow* r : runs_of_group)
       for (const train::Evaluation& e : r->status.curve) at[e.updates].push_back(e.score);
-    nlohmann::json points = nlohmann::json::array();
-    for (const auto& [updates, scores] : at) {
-      const Stat s = stat_of(scores);
-      points.push_back({{"update", updates}, {"mean", number(s.mean)}, {"std", number(s.std)}, {"n", s.n}});
+    const nlohmann::json points = dashboard::band_points(at);
+    for (const nlohmann::json& p : points) {
+      const double mean = p["mean"].is_number() ? p["mean"].get<double>() : NAN;
+      const double std = p["std"].is_number() ? p["std"].get<double>() : NAN;
       curves_csv += csv_field(k.first) + "," + csv_field(key) + "," + csv_field(k.second) + "," +
-                    std::to_string(updates) + "," + csv_number(s.mean) + "," + csv_number(s.std) + "," +
-                    std::to_string(s.n) + "\n";
+                    std::to_string(p["update"].get<long long>()) + "," + csv_number(mean) + "," + csv_number(std) + "," +
+                    std::to_string(p["n"].get<int>()) + "\n";
     }
     curves.push_back({{"task", k.first}, {"group_by", key}, {"group", k.second}, {"points", points}});
   }
   // Each task's figure, in the plotting path's own format.
   for (const std::string& task : tasks) {
-    nlohmann::json groups_json = nlohmann::json::array(), references = nlohmann::json::array();
+    nlohmann::json groups_json = nlohmann::json::array();
     std::set<std::string> algorithms;
     for (const nlohmann::json& c : curves) {
       if (c["task"] != task) continue;
@@ -82,16 +64,10 @@ void write_figure_data(const std::vector<RunRow>& rows, const std::string& key,
       }
       groups_json.push_back({{"name", key + "=" + c["group"].get<std::string>()}, {"runs", ids}, {"points", c["points"]}});
     }
-    for (const std::string& alg : algorithms)
-      for (const auto& [source, label] : {std::pair{"paper", "paper"}, std::pair{"corl_last", "CORL"}}) {
-        const PublishedScore p = published_score(source, alg, task);
-        if (std::isfinite(p.mean))
-          references.push_back({{"label", std::string(label) + " " + alg + " " + csv_number(p.mean)}, {"value", p.mean}});
-      }
     draw("curves-" + task + ".svg", {{"metric", "normalized_score"},
                                      {"group_by", key},
                                      {"groups", groups_json},
-                                     {"references", references}});
+                                     {"references", dashboard::published_references(task, algorithms)}});
   }
   // Final score against each of num_critics, eta and batch_size that varies within a task,
   // one series per algorithm.

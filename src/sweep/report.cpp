@@ -12,15 +12,16 @@
 #include "core/error.h"
 #include "core/text.h"
 #include "dashboard/figure.h"
-#include "data/d4rl.h"
+#include "data/published_scores.h"
 #include "io/safetensors.h"
-#include "sweep/published_scores.h"
 #include "sweep/report_data.h"
 #include "sweep/sweep_dir.h"
 #include "train/run_status.h"
 
 namespace edac::sweep {
 namespace fs = std::filesystem;
+using data::published_score;
+using data::PublishedScore;
 namespace {
 
 
@@ -46,11 +47,6 @@ std::string short_count(long long n) {
   return std::to_string(n);
 }
 
-std::string task_of(const std::string& env_name) {
-  const data::DatasetName n = data::parse_dataset_name(env_name);
-  if (n.env.empty()) return env_name;
-  return n.kind.empty() ? n.env : n.env + "-" + n.kind;
-}
 
 
 // Keys that say nothing about the method: where, how fast, which seed.
@@ -198,7 +194,7 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
   std::vector<RunRow> rows;
   for (auto& s : statuses) {
     RunRow r;
-    r.task = task_of(s.config.env_name);
+    r.task = data::published_task(s.config.env_name);
     r.group = s.config_values.at(key);
     std::vector<double> tail;
     for (std::size_t i = s.curve.size() > static_cast<std::size_t>(o.last_k) ? s.curve.size() - o.last_k : 0;

@@ -6,18 +6,15 @@
 #include <string>
 #include <vector>
 
+#include "dashboard/curves.h"
 #include "train/run_status.h"
 
 namespace edac::sweep {
 
-// Mean ± std over seeds, and how many seeds.
-struct Stat {
-  double mean = NAN, std = NAN;
-  int n = 0;
-};
-
-// Mean and sample standard deviation (divisor n − 1; 0 for one value) of the finite values.
-Stat stat_of(const std::vector<double>& values);
+// Mean ± std over seeds, and how many seeds: the dashboard's one statistic of curves across
+// runs (dashboard::mean_std), so that a report's cells and its curves agree with the dashboard's.
+using Stat = dashboard::MeanStd;
+inline Stat stat_of(const std::vector<double>& values) { return dashboard::mean_std(values); }
 
 // JSON has no NaN: those are null.
 nlohmann::json number(double v);

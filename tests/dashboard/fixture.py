@@ -4,6 +4,7 @@
     runs/sweep/n10-seed1   the same with seed 1 (scores 20, 30, 40, 50)
     runs/sweep/n20-seed0   num_critics 20, 2 of 4 epochs and a half-written third line; "running"
                            while a test holds the flock of its .lock, as `edac train` does
+    runs/sweep/report      `edac report` of those three runs grouped by num_critics (report.json, curves.json, ...)
     runs/trained           a real EDAC run (3 critics of width 32, 40 updates on 2000 random rows): checkpoints
     runs/broken            config.yaml that is not YAML: "unreadable: ..."
     runs/orphan            metrics.jsonl without config.yaml: "unreadable: ..."
@@ -12,9 +13,12 @@
 
 The config files come from `edac train --print-config`, so they are what a run records.
 """
+import http.client
 import json
 import os
+import re
 import subprocess
+import sys
 
 UPDATES_PER_EPOCH = 1000
 RUNS = {  # id under runs/ -> (num_critics, seed, normalized scores per epoch, finished)
@@ -58,6 +62,9 @@ def make(edac, work):
         if finished:
             with open(os.path.join(d, "summary.json"), "w") as f:
                 json.dump({"status": "finished", "updates": len(scores) * UPDATES_PER_EPOCH}, f)
+    # The sweep's report, by edac report itself, where the dashboard's report page finds it.
+    subprocess.run([edac, "report", *(os.path.join(runs, r) for r in RUNS), "--group-by", "num_critics",
+                    "--out", os.path.join(runs, "sweep", "report")], check=True, capture_output=True)
     data = os.path.join(work, "data", "hc.hdf5")
     subprocess.run([edac, "collect", "dataset", "halfcheetah", "random", "--size", "2000", "--seed", "1", "--out", data],
                    check=True, capture_output=True)
@@ -80,6 +87,31 @@ def make(edac, work):
     os.symlink(os.path.join(outside, "secret.txt"), os.path.join(runs, "sweep", "n10-seed0", "leak.txt"))
     os.symlink(os.path.join(outside, "run"), os.path.join(runs, "linked"))
     return runs
+
+
+def start(edac, runs, port="0"):
+    p = subprocess.Popen([edac, "dashboard", "--runs", runs, "--port", port], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    line = p.stdout.readline()
+    m = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
+    if not m:
+        p.kill()
+        sys.exit(f"the dashboard did not start: {line!r} {p.stderr.read()!r}")
+    return p, int(m.group(1))
+
+
+def get(port, path, timeout=10):
+    c = http.client.HTTPConnection("127.0.0.1", port, timeout=timeout)
+    c.request("GET", path)  # http.client sends the path as written: no ".." folding
+    r = c.getresponse()
+    body = r.read()
+    c.close()
+    return r.status, body
+
+
+def get_json(port, path):
+    status, body = get(port, path)
+    return status, json.loads(body)
 
 
 def hold_lock(runs):

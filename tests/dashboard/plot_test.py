@@ -1,9 +1,13 @@
 """edac plot as a user runs it: a valid SVG with one line per run (or per group, with its mean
-± std), a valid PNG, and bad input refused by name with any existing figure left as it was.
+± std) and the published score of the runs' task as a dashed line, reference labels that lie
+close together stacked apart, a valid PNG, and bad input refused by name with any existing
+figure left as it was.
 
     plot_test.py EDAC WORK
 """
+import json
 import os
+import re
 import struct
 import subprocess
 import sys
@@ -13,6 +17,7 @@ sys.path.insert(0, os.path.dirname(__file__))
 import fixture  # noqa: E402
 
 SVG = "{http://www.w3.org/2000/svg}"
+PLOT_SCRIPT = os.path.join(os.path.dirname(__file__), "..", "..", "web", "dist", "plot.mjs")  # edac plot's renderer
 failures = []
 
 
@@ -37,6 +42,18 @@ def lines_and_dots(path):
     return lines, dots, labels
 
 
+def references(path):
+    """The reference lines drawn and the labels with the y of each (the SVG's pixels)."""
+    root = ET.parse(path).getroot()
+    groups = {g.get("aria-label"): g for g in root.iter(SVG + "g")}
+    rules = len(list(groups["reference"].iter(SVG + "line"))) if "reference" in groups else 0
+    labels = []
+    for t in groups["reference label"].iter(SVG + "text") if "reference label" in groups else []:
+        m = re.fullmatch(r"translate\(([-\d.e]+),([-\d.e]+)\)", t.get("transform", ""))
+        labels.append((t.text or "", float(m.group(2)) if m else float("nan")))
+    return rules, labels
+
+
 def main():
     edac, work = sys.argv[1], sys.argv[2]
     runs = fixture.make(edac, work)
@@ -54,6 +71,36 @@ def main():
     lines, dots, labels = lines_and_dots(out)
     check(r.returncode == 0 and lines == 1 and dots == 4 and labels == ["num_critics=10"],
           f"grouped: {lines} lines, {labels}, {r.stderr}")
+
+    # The published score of the runs' task (EDAC on halfcheetah-random: the paper's 28.4) as a
+    # dashed line with its label; none for a metric that is not the normalised score.
+    r = plot(edac, sweep, "--out", out)
+    rules, reference_labels = references(out)
+    check(r.returncode == 0 and rules == 1 and reference_labels == [("paper edac 28.4", reference_labels[0][1])],
+          f"the paper's score as a reference line: {rules} lines, labels {reference_labels}")
+    r = plot(edac, sweep, "--metric", "q_mean", "--out", out)
+    check(r.returncode == 0 and references(out) == (0, []), f"no reference line for q_mean: {references(out)}")
+
+    # Two references 0.5 apart: their labels are stacked, not drawn over each other.
+    close = os.path.join(work, "close.json")
+    with open(close, "w") as f:
+        json.dump({"metric": "normalized_score", "group_by": None,
+                   "groups": [{"name": "a", "runs": ["a"], "points": [{"update": 1000, "mean": 20, "std": 0, "n": 1},
+                                                                   {"update": 2000, "mean": 35, "std": 0, "n": 1}]}],
+                   "references": [{"label": "paper edac 28.4", "value": 28.4}, {"label": "CORL edac 28.9", "value": 28.9},
+                                  {"label": "paper sac-n 10", "value": 10}]}, f)
+    close_svg = os.path.join(work, "close.svg")
+    r = subprocess.run(["node", PLOT_SCRIPT, close, close_svg], capture_output=True, text=True, timeout=60)
+    check(r.returncode == 0, f"plot.mjs: {r.stderr}")
+    rules, labels = references(close_svg)
+    ys = dict(labels)
+    font = 11  # the figure's font size, in pixels: a label's box is that tall
+    check(rules == 3 and len(ys) == 3, f"three reference lines and labels: {rules}, {labels}")
+    if len(ys) == 3:
+        check(abs(ys["paper edac 28.4"] - ys["CORL edac 28.9"]) >= font,
+              f"labels 0.5 apart overlap: their boxes' centres are {abs(ys['paper edac 28.4'] - ys['CORL edac 28.9']):.1f} px apart")
+        check(ys["CORL edac 28.9"] < ys["paper edac 28.4"] < ys["paper sac-n 10"], f"labels keep their order: {ys}")
+        check(abs(ys["paper sac-n 10"] - ys["paper edac 28.4"]) > 100, f"a label far from the others stays at its line: {ys}")
 
     png = os.path.join(work, "curves.png")
     r = plot(edac, runs, "--out", png)

@@ -4,10 +4,8 @@ data with a half-written line skipped, 400s naming the valid names, every traver
 
     server_test.py EDAC WORK
 """
-import http.client
 import json
 import os
-import re
 import signal
 import subprocess
 import sys
@@ -16,6 +14,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(__file__))
 import fixture  # noqa: E402
+from fixture import get, get_json, start  # noqa: E402
 
 failures = []
 
@@ -24,31 +23,6 @@ def check(condition, what):
     if not condition:
         failures.append(what)
         print("FAIL:", what, flush=True)
-
-
-def start(edac, runs, port="0"):
-    p = subprocess.Popen([edac, "dashboard", "--runs", runs, "--port", port], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
-    line = p.stdout.readline()
-    m = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
-    if not m:
-        p.kill()
-        sys.exit(f"the dashboard did not start: {line!r} {p.stderr.read()!r}")
-    return p, int(m.group(1))
-
-
-def get(port, path, timeout=10):
-    c = http.client.HTTPConnection("127.0.0.1", port, timeout=timeout)
-    c.request("GET", path)  # http.client sends the path as written: no ".." folding
-    r = c.getresponse()
-    body = r.read()
-    c.close()
-    return r.status, body
-
-
-def get_json(port, path):
-    status, body = get(port, path)
-    return status, json.loads(body)
 
 
 def main():

@@ -4,7 +4,8 @@
 //
 // Input, the curve data of docs/dashboard.md:
 //   {metric, group_by, groups: [{name, runs, points: [{update, mean, std, n}]}],
-//    references?: [{label, value}]}   (horizontal reference lines, e.g. a published score)
+//    references?: [{label, value}]}   (dashed horizontal lines, e.g. a published score, each
+//                                      with its label; labels closer than their height are stacked)
 import * as Plot from "@observablehq/plot";
 
 export function curveFigure(data, {document, width = 760, height = 420} = {}) {
@@ -32,8 +33,32 @@ export function curveFigure(data, {document, width = 760, height = 420} = {}) {
       Plot.lineY(rows, {x: "update", y: "mean", z: "group", stroke: "group", strokeWidth: 1.6}),
       Plot.dot(rows, {x: "update", y: "mean", fill: "group", r: 2.2, title: (d) => `${d.group}\nupdate ${d.update}\n${d.mean.toFixed(3)} ± ${(d.hi - d.mean).toFixed(3)} (n = ${d.n})`}),
       Plot.text(rows, Plot.selectLast({x: "update", y: "mean", z: "group", text: "group", fill: "group", dx: 5, textAnchor: "start"})),
-      Plot.ruleY(references, {y: "value", stroke: "#555", strokeDasharray: "5,4"}),
-      Plot.text(references, {y: "value", text: "label", frameAnchor: "left", dy: -6, dx: 4, fill: "#555", textAnchor: "start"}),
+      Plot.ruleY(references, {y: "value", stroke: "#555", strokeDasharray: "5,4", render: labelled("reference")}),
+      Plot.text(references, {y: "value", text: "label", frameAnchor: "left", dy: -6, dx: 4, fill: "#555", textAnchor: "start",
+        render: stackedLabels}),
     ],
   });
+}
+
+// The height a reference label takes (11 px text with a little air), in pixels.
+export const LABEL_HEIGHT = 13;
+
+// A render transform naming the mark's group, so that the figure's own labels (aria-label
+// "text") and the reference lines' can be told apart.
+function labelled(name) {
+  return (index, scales, values, dimensions, context, next) => {
+    const g = next(index, scales, values, dimensions, context);
+    g.setAttribute("aria-label", name);
+    return g;
+  };
+}
+
+// Reference labels whose lines lie closer than a label's height would be drawn over each
+// other: from the top down, each label goes at least LABEL_HEIGHT below the one above it
+// (ties in the order the references come), so the same data always gives the same figure.
+function stackedLabels(index, scales, values, dimensions, context, next) {
+  const y = Float64Array.from(values.y);
+  const order = [...index].sort((a, b) => y[a] - y[b] || a - b);
+  for (let k = 1; k < order.length; ++k) y[order[k]] = Math.max(y[order[k]], y[order[k - 1]] + LABEL_HEIGHT);
+  return labelled("reference label")(index, scales, {...values, y}, dimensions, context, next);
 }

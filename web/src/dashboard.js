@@ -6,6 +6,7 @@ import {curveFigure} from "./curve_figure.js";
 import {startMinCriticsFigure, startPoseFigure} from "./explainers.js";
 import {startRolloutViewer} from "./rollout_viewer.js";
 import {startCriticsPanel} from "./critics_panel.js";
+import {startReportPage} from "./report_page.js";
 
 const POLL_MS = 2000;
 
@@ -115,6 +116,7 @@ function renderTable() {
 
 const updateRolloutViewer = startRolloutViewer(() => state.runs);
 const updateCriticsPanel = startCriticsPanel(() => state.runs);
+const updateReportPage = startReportPage();
 
 let controlsKey = "";
 function renderControls() {
@@ -185,6 +187,7 @@ async function refresh() {
     updateRolloutViewer();
     updateCriticsPanel();
     await refreshCurves();
+    await updateReportPage();
   } catch (error) {
     document.getElementById("updated").textContent = `cannot reach the server: ${error.message}`;
   }

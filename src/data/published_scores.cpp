@@ -1,12 +1,13 @@
-#include "sweep/published_scores.h"
+#include "data/published_scores.h"
 
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "core/data_file.h"
 #include "core/error.h"
+#include "data/d4rl.h"
 
-namespace edac::sweep {
+namespace edac::data {
 namespace {
 
 const nlohmann::json& published() {
@@ -37,4 +38,10 @@ PublishedScore published_score(const std::string& source, const std::string& alg
   return out;
 }
 
-}  // namespace edac::sweep
+std::string published_task(const std::string& env_name) {
+  const DatasetName n = parse_dataset_name(env_name);
+  if (n.env.empty()) return env_name;
+  return n.kind.empty() ? n.env : n.env + "-" + n.kind;
+}
+
+}  // namespace edac::data
