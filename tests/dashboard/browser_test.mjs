@@ -2,10 +2,12 @@
 // web/node_modules, no browser download). On the fixture runs folder (fixture.py): the runs
 // table lists every run and sorts and filters, the curve of a run being written has a point per
 // complete metrics line and gains one when a line is appended, grouping draws one line per
-// group. Screenshots go to SHOT_DIR.
+// group with the published score of the runs' task as a dashed reference line (none for a task
+// with no published score); the sweep's report page shows edac report's tables and figure.
+// Screenshots go to SHOT_DIR.
 //   node browser_test.mjs EDAC WORK SHOT_DIR
 import {execFileSync, spawn} from "node:child_process";
-import {appendFileSync, mkdirSync} from "node:fs";
+import {appendFileSync, mkdirSync, writeFileSync} from "node:fs";
 import {createRequire} from "node:module";
 import {dirname, join} from "node:path";
 import {fileURLToPath} from "node:url";
@@ -87,7 +89,31 @@ try {
   check(await until(async () => JSON.stringify((await labels()).sort()) === '["num_critics=10","num_critics=20"]'),
     `group labels ${await labels()}`);
   check((await lines.count()) === 2, `grouped lines: ${await lines.count()} (want 2)`);
+  // Their task (EDAC on halfcheetah-random) has the paper's published score: a dashed line with its label.
+  const referenceLabels = () => page.locator("#curve-figure g[aria-label='reference label'] text").allTextContents();
+  check(await until(async () => JSON.stringify(await referenceLabels()) === '["paper edac 28.4"]'), `reference labels ${await referenceLabels()}`);
+  check((await page.locator("#curve-figure g[aria-label=reference] line").count()) === 1, "one reference line");
   await page.screenshot({path: join(shots, "dashboard-grouped.png"), fullPage: true});
+
+  // The report page: the sweep's report (fixture.py: edac report grouped by num_critics) as
+  // its tables, ours beside the paper's, and its learning curves with the published score.
+  const chosenReport = () => page.locator("#report-choice select").evaluate((e) => e.options[e.selectedIndex].textContent).catch(() => "");
+  check(await until(async () => (await chosenReport()) === "sweep/report (report)"), `the sweep's report is listed and shown: ${await chosenReport()}`);
+  const cellsOf = (selector) => page.locator(selector).evaluateAll((cells) => cells.map((c) => c.textContent));
+  check(await until(async () => (await page.locator("table[data-table=last] tbody tr").count()) === 1), "one task in the report");
+  const header = await cellsOf("table[data-table=last] th");
+  check(JSON.stringify(header) === JSON.stringify(["task", "num_critics 10", "num_critics 20", "edac (paper)", "edac (CORL last)"]),
+    `report columns ${header}`);
+  const last = await cellsOf("table[data-table=last] tr[data-task=halfcheetah-random] td");
+  check(JSON.stringify(last) === JSON.stringify(["halfcheetah-random", "45.0 ± 7.1 (2 seeds, 4k)", "15.0 ± 0.0 (1 seed, 2k)", "28.4 ± 1.0", "–"]),
+    `the last evaluations, mean ± std over seeds beside the paper's: ${last}`);
+  const best = await cellsOf("table[data-table=best] tr[data-task=halfcheetah-random] td");
+  check(best[1] === "45.0 ± 7.1 (2 seeds, 4k)" && best.length === 4, `best: ${best}`);
+  const reportFigure = page.locator("#report-figure-0");
+  check((await reportFigure.locator("g[aria-label=line] path").count()) === 2, "the report's figure: a line per group");
+  check(JSON.stringify(await reportFigure.locator("g[aria-label='reference label'] text").allTextContents()) === '["paper edac 28.4"]',
+    "the report's figure: the paper's score");
+  await page.locator("#report").screenshot({path: join(shots, "report.png")});
 
   // The pose figure: moving the back thigh's slider moves the joints below it (shin, foot) to
   // where MuJoCo's forward kinematics puts them, and leaves the front leg where it was.
@@ -151,6 +177,20 @@ try {
   check((await page.locator("#rollout-note").innerText()).includes("Q min"), "the critics' Q is shown");
   await page.locator("#rollout-figure").screenshot({path: join(shots, "rollout.png")});
   await page.locator("#rollout-traces").screenshot({path: join(shots, "rollout-traces.png")});
+
+  // A run of a task with no published score (hopper-custom-v2): its curve has no reference line.
+  const custom = join(runs, "custom", "hopper-custom");
+  mkdirSync(custom, {recursive: true});
+  writeFileSync(join(custom, "config.yaml"), execFileSync(edac, ["train", "--print-config", "--env_name", "hopper-custom-v2",
+    "--num_epochs", "2", "--num_updates_on_epoch", "1000", "--run_dir", custom], {encoding: "utf8"}));
+  writeFileSync(join(custom, "metrics.jsonl"), [1, 2].map((e) => JSON.stringify({epoch: e, updates: 1000 * e, normalized_score: 30 * e}) + "\n").join(""));
+  await page.reload();
+  await page.fill("#filter input", "hopper-custom");
+  check(await until(async () => (await rows.count()) === 1 && (await dots.count()) === 2), `the custom run alone: ${await rows.count()} rows, ${await dots.count()} points`);
+  check((await page.locator("#curve-figure g[aria-label='reference label'] text").count()) === 0 &&
+    (await page.locator("#curve-figure g[aria-label=reference] line").count()) === 0, "no reference line for a task with no published score");
+  await page.fill("#filter input", "n10-seed0");
+  check(await until(async () => JSON.stringify(await referenceLabels()) === '["paper edac 28.4"]'), `and one for halfcheetah-random again: ${await referenceLabels()}`);
   check(pageErrors.length === 0, `page errors: ${pageErrors}`);
 } finally {
   await browser.close();
