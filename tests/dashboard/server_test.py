@@ -1,11 +1,14 @@
 """edac dashboard's server as a user's browser meets it: the runs table's rows and states, curve
-data with a half-written line skipped, 400s naming the valid names, every traversal attempt a
-404, 50 clients at once for 10 s, a port in use named, and nothing in the runs folder changed.
+data with a half-written line skipped and the published score as its reference, 400s naming the
+valid names, every traversal attempt a 404, the sweeps and reports listed and a report read
+(never one outside the runs folder), 50 clients at once for 10 s, a port in use named, and
+nothing in the runs folder changed.
 
     server_test.py EDAC WORK
 """
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -28,6 +31,10 @@ def check(condition, what):
 def main():
     edac, work = sys.argv[1], sys.argv[2]
     runs = fixture.make(edac, work)
+    # A report folder outside the runs folder, reached by a symlink: never listed nor read.
+    outside_report = os.path.join(work, "outside", "report")
+    shutil.copytree(os.path.join(runs, "sweep", "report"), outside_report)
+    os.symlink(outside_report, os.path.join(runs, "linked-report"))
     lock = fixture.hold_lock(runs)
     before = fixture.snapshot(work)
     server, port = start(edac, runs)
@@ -69,6 +76,32 @@ def main():
         check([p["mean"] for p in curves["groups"][0]["points"]] == [5.0, 15.0, 99.0], "the completed line is read")
 
         # Unknown names: 400 with the valid ones.
+        # The paper's score of the runs' task (EDAC on halfcheetah-random) as the figure's
+        # reference; none for another metric.
+        status, curves = get_json(port, "/api/curves?metric=normalized_score&group_by=num_critics")
+        check([(r["label"], r["value"]) for r in curves.get("references", [])] == [("paper edac 28.4", 28.4)],
+              f"published reference: {curves.get('references')}")
+        status, curves = get_json(port, "/api/curves?metric=q_mean")
+        check(status == 200 and curves.get("references") == [], f"no reference for q_mean: {curves.get('references')}")
+
+        # The report page: the sweep's report folder listed (not the symlinked one), its tables'
+        # numbers and its figure with the published score; unknown or outside ids are 400s.
+        status, listing = get_json(port, "/api/sweeps")
+        check(status == 200 and [(x["id"], x["report"], x["manifest"]) for x in listing["sweeps"]] == [("sweep/report", True, False)],
+              f"sweeps and reports: {listing}")
+        status, view = get_json(port, "/api/report?id=sweep/report")
+        cells = {c["group"]: c for c in view.get("report", {}).get("cells", [])}
+        check(status == 200 and sorted(cells) == ["10", "20"] and cells["10"]["last"] == {"mean": 45.0, "std": 50 ** 0.5, "n": 2}
+              and cells["10"]["published"]["paper"]["mean"] == 28.4, f"report cells: {status} {cells}")
+        figure = view.get("figures", [{}])[0]
+        check(figure.get("task") == "halfcheetah-random" and [g["name"] for g in figure["data"]["groups"]] == ["num_critics=10", "num_critics=20"]
+              and [p["mean"] for p in figure["data"]["groups"][0]["points"]] == [15.0, 25.0, 35.0, 45.0]
+              and [r["label"] for r in figure["data"]["references"]] == ["paper edac 28.4"], f"report figure: {figure}")
+        for query in ["id=sweep", "id=nope", "id=linked-report", "id=../outside/report", "id=%2e%2e%2foutside%2freport",
+                      "id=" + outside_report, "id=sweep/report/..", "id=sweep/./report", "id="]:
+            status, body = get(port, "/api/report?" + query)
+            check(status == 400 and b"edac-report" not in body and json.loads(body).get("error"), f"/api/report?{query}: {status} {body[:120]!r}")
+
         status, err = get_json(port, "/api/curves?metric=normalised_score")
         check(status == 400 and "normalized_score" in err.get("valid", []) and "did you mean" in err["error"],
               f"unknown metric: {status} {err}")
@@ -178,9 +211,40 @@ def main():
     completed = os.path.join(runs, "sweep", "n20-seed0", "metrics.jsonl")  # the test's own append
     before.pop(completed), after.pop(completed)
     check(before == after, "the runs folder is as it was: the dashboard wrote nothing")
+    check_sweep_folder(edac, work)
     if failures:
         sys.exit(f"{len(failures)} failures")
     print("dashboard server: all checks passed")
+
+
+def check_sweep_folder(edac, work):
+    """A real sweep (edac sweep, one tiny run) with its report inside it, as the docs suggest
+    (edac report SWEEP --out SWEEP/report): the sweep listed with its run's state and its report."""
+    root = os.path.join(work, "sweeps")
+    os.makedirs(root)
+    spec = os.path.join(work, "tiny.yaml")
+    with open(spec, "w") as f:
+        f.write(f"name: tiny\nbase:\n  dataset: {os.path.join(work, 'data', 'hc.hdf5')}\n  env_name: halfcheetah-random-v2\n"
+                "  num_critics: 2\n  hidden_dim: 16\n  num_epochs: 1\n  num_updates_on_epoch: 10\n  eval_every: 1\n"
+                "  eval_episodes: 1\n  threads: 1\ngrid:\n  train_seed: [0]\n")
+    sweep = os.path.join(root, "tiny")
+    for args in (["sweep", spec, "--dir", sweep, "--jobs", "1"], ["report", sweep, "--out", os.path.join(sweep, "report")]):
+        r = subprocess.run([edac, *args], capture_output=True, text=True, timeout=120)
+        check(r.returncode == 0, f"edac {' '.join(args)}: {r.stdout} {r.stderr}")
+    server, port = start(edac, root)
+    try:
+        status, listing = get_json(port, "/api/sweeps")
+        entries = {x["id"]: x for x in listing.get("sweeps", [])}
+        tiny = entries.get("tiny", {})
+        check(status == 200 and sorted(entries) == ["tiny", "tiny/report"] and tiny.get("manifest") and not tiny.get("report")
+              and tiny.get("runs") == 1 and tiny.get("states") == {"finished": 1} and tiny.get("reports") == ["tiny/report"],
+              f"a sweep folder with its report: {listing}")
+        status, view = get_json(port, "/api/report?id=tiny/report")
+        check(status == 200 and len(view["report"]["cells"]) == 1 and view["figures"][0]["task"] == "halfcheetah-random",
+              f"the sweep's report: {status} {str(view)[:300]}")
+    finally:
+        server.send_signal(signal.SIGINT)
+        server.wait(timeout=10)
 
 
 main()
