@@ -101,6 +101,18 @@ def main():
               f"labels 0.5 apart overlap: their boxes' centres are {abs(ys['paper edac 28.4'] - ys['CORL edac 28.9']):.1f} px apart")
         check(ys["CORL edac 28.9"] < ys["paper edac 28.4"] < ys["paper sac-n 10"], f"labels keep their order: {ys}")
         check(abs(ys["paper sac-n 10"] - ys["paper edac 28.4"]) > 100, f"a label far from the others stays at its line: {ys}")
+    # Three close together at the bottom of the figure: stacked upwards, all inside the frame.
+    with open(close, "w") as f:
+        json.dump({"metric": "normalized_score", "group_by": None,
+                   "groups": [{"name": "a", "runs": ["a"], "points": [{"update": 1000, "mean": 20.5, "std": 0, "n": 1},
+                                                                   {"update": 2000, "mean": 35, "std": 0, "n": 1}]}],
+                   "references": [{"label": f"r{i}", "value": 20 + i / 10} for i in range(3)]}, f)
+    r = subprocess.run(["node", PLOT_SCRIPT, close, close_svg], capture_output=True, text=True, timeout=60)
+    rules, labels = references(close_svg)
+    ys = sorted(y for _, y in labels)
+    height = float(ET.parse(close_svg).getroot().get("height"))
+    check(r.returncode == 0 and len(ys) == 3 and all(b - a >= font for a, b in zip(ys, ys[1:])) and ys[-1] <= height - 6,
+          f"labels at the bottom: {labels} in a figure {height} px high")
 
     png = os.path.join(work, "curves.png")
     r = plot(edac, runs, "--out", png)

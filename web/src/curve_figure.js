@@ -55,10 +55,14 @@ function labelled(name) {
 
 // Reference labels whose lines lie closer than a label's height would be drawn over each
 // other: from the top down, each label goes at least LABEL_HEIGHT below the one above it
-// (ties in the order the references come), so the same data always gives the same figure.
+// (ties in the order the references come), and if that pushes the lowest past the bottom of
+// the frame, the stack is pushed back up from there. The same data always gives the same figure.
 function stackedLabels(index, scales, values, dimensions, context, next) {
   const y = Float64Array.from(values.y);
   const order = [...index].sort((a, b) => y[a] - y[b] || a - b);
   for (let k = 1; k < order.length; ++k) y[order[k]] = Math.max(y[order[k]], y[order[k - 1]] + LABEL_HEIGHT);
+  const bottom = dimensions.height - dimensions.marginBottom;
+  if (order.length > 0) y[order[order.length - 1]] = Math.min(y[order[order.length - 1]], bottom);
+  for (let k = order.length - 1; k > 0; --k) y[order[k - 1]] = Math.min(y[order[k - 1]], y[order[k]] - LABEL_HEIGHT);
   return labelled("reference label")(index, scales, {...values, y}, dimensions, context, next);
 }

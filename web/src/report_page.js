@@ -127,7 +127,7 @@ function showSweep(target, sweep, open) {
 export function startReportPage() {
   const controls = document.getElementById("report-controls");
   const target = document.getElementById("report");
-  let sweeps = [], listed = "", chosen = "";
+  let sweeps = [], listed = "", chosen = "", choice = null, fetchedAt = -Infinity;
 
   async function show(id) {
     chosen = id;
@@ -141,12 +141,16 @@ export function startReportPage() {
     }
   }
   function open(id) {
-    const select = controls.querySelector("select");
-    if (select) select.value = id;
+    if (choice) choice.value = id;
     show(id);
   }
 
+  // Called on every refresh of the page; the folders change seldom, so they are listed again
+  // only every LIST_MS, which keeps the polling of a large runs folder cheap.
+  const LIST_MS = 10000;
   return async function update() {
+    if (Date.now() - fetchedAt < LIST_MS) return;
+    fetchedAt = Date.now();
     let data;
     try {
       data = await getJSON("/api/sweeps");
@@ -168,6 +172,7 @@ export function startReportPage() {
     const select = Inputs.select(sweeps.map((s) => s.id), {label: "sweep or report", value: chosen, format: (id) => label(sweeps.find((s) => s.id === id))});
     select.id = "report-choice";
     select.addEventListener("input", () => show(select.value));
+    choice = select;
     controls.replaceChildren(select);
     await show(chosen);
   };
