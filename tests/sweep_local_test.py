@@ -20,6 +20,7 @@ import sys
 import time
 
 import state_file
+import sweep_fixture
 
 
 def fail(message):
@@ -34,20 +35,6 @@ def run(args, check=True):
     return r
 
 
-BASE = """base:
-  dataset: {dataset}
-  env_name: halfcheetah-medium-v2
-  num_critics: 2
-  hidden_dim: 32
-  num_hidden_layers: 2
-  q_n_hidden_layers: 2
-  batch_size: 32
-  num_epochs: 10
-  num_updates_on_epoch: 40
-  eval_every: 1
-  eval_episodes: 2
-  checkpoint_every: 1
-"""
 
 
 def write(path, text):
@@ -81,7 +68,7 @@ def tensors(path):
 
 
 def check_bad_input(edac, work, dataset):
-    base = BASE.format(dataset=dataset)
+    base = sweep_fixture.tiny_base(dataset)
     cases = [
         ("unknown grid key", base + "grid:\n  num_critcs: [2, 5]\n", ["bad.yaml:15:", "grid key 'num_critcs'", "num_critics"]),
         ("empty grid", base + "grid: {}\n", ["grid is empty"]),
@@ -118,11 +105,10 @@ def main():
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
     dataset = os.path.join(work, "hc.hdf5")
-    run([edac, "collect", "dataset", "halfcheetah", "medium", "--size", "3000", "--seed", "1", "--out", dataset,
-         "--medium-policy", os.path.join(repo, "policies/halfcheetah/medium.safetensors")])
+    sweep_fixture.make_tiny_dataset(edac, repo, dataset)
     check_bad_input(edac, work, dataset)
 
-    spec = write(os.path.join(work, "sweep.yaml"), "name: localtest\n" + BASE.format(dataset=dataset) +
+    spec = write(os.path.join(work, "sweep.yaml"), "name: localtest\n" + sweep_fixture.tiny_base(dataset) +
                  "grid:\n  algorithm: [edac, sac-n]\n  train_seed: [0, 1]\n")
     dry = run([edac, "sweep", spec, "--dry-run", "--dir", os.path.join(work, "dry")]).stdout
     if "4 runs" not in dry or os.path.exists(os.path.join(work, "dry")):

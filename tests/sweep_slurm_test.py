@@ -18,6 +18,7 @@ import sys
 import time
 
 import state_file
+import sweep_fixture
 
 SLURM_PROGRAMS = ("munged", "slurmctld", "slurmd", "sbatch", "squeue", "scontrol")
 
@@ -40,21 +41,7 @@ def status(edac, sweep_dir, env):
 
 def sweep_file(path, dataset, cpus=1, name="slurmtest", epochs=10):
     with open(path, "w") as f:
-        f.write(f"""name: {name}
-base:
-  dataset: {dataset}
-  env_name: halfcheetah-medium-v2
-  num_critics: 2
-  hidden_dim: 32
-  num_hidden_layers: 2
-  q_n_hidden_layers: 2
-  batch_size: 32
-  num_epochs: {epochs}
-  num_updates_on_epoch: 40
-  eval_every: 1
-  eval_episodes: 2
-  checkpoint_every: 1
-grid:
+        f.write(f"name: {name}\n" + sweep_fixture.tiny_base(dataset, epochs) + f"""grid:
   algorithm: [edac, sac-n]
   train_seed: [0, 1]
 resources:
@@ -82,8 +69,7 @@ def main():
     start = time.monotonic()
 
     dataset = os.path.join(work, "hc.hdf5")
-    run([edac, "collect", "dataset", "halfcheetah", "medium", "--size", "3000", "--seed", "1", "--out", dataset,
-         "--medium-policy", os.path.join(repo, "policies/halfcheetah/medium.safetensors")])
+    sweep_fixture.make_tiny_dataset(edac, repo, dataset)
     spec = os.path.join(work, "sweep.yaml")
     sweep_file(spec, dataset)
 

@@ -17,6 +17,8 @@ import subprocess
 import sys
 import time
 
+import sweep_fixture
+
 FAKES = {
     "sinfo": 'echo "2|4000|1-00:00:00|debug"\n',
     "squeue": 'case "$*" in *%L*) echo "$FAKE_TIME_LEFT" ;; esac\n',
@@ -57,27 +59,12 @@ def main():
         return r
 
     dataset = os.path.join(work, "hc.hdf5")
-    run([edac, "collect", "dataset", "halfcheetah", "medium", "--size", "3000", "--seed", "1", "--out", dataset,
-         "--medium-policy", os.path.join(repo, "policies/halfcheetah/medium.safetensors")])
+    sweep_fixture.make_tiny_dataset(edac, repo, dataset)
 
     def sweep_file(time_limit):
         path = os.path.join(work, "sweep.yaml")
         with open(path, "w") as f:
-            f.write(f"""name: tasktest
-base:
-  dataset: {dataset}
-  env_name: halfcheetah-medium-v2
-  num_critics: 2
-  hidden_dim: 32
-  num_hidden_layers: 2
-  q_n_hidden_layers: 2
-  batch_size: 32
-  num_epochs: 40
-  num_updates_on_epoch: 40
-  eval_every: 1
-  eval_episodes: 2
-  checkpoint_every: 1
-grid:
+            f.write("name: tasktest\n" + sweep_fixture.tiny_base(dataset, epochs=40) + f"""grid:
   train_seed: [0, 1]
 resources:
   cpus_per_run: 1

@@ -28,6 +28,7 @@ resources:
 
 class SweepKind(YamlKind):
     name = "sweep"
+    file_name = "sweep.yaml"
 
     def prepare(self):
         for path in sorted(glob.glob(os.path.join(self.repo, "sweeps", "*.yaml"))):
@@ -41,14 +42,3 @@ class SweepKind(YamlKind):
         if os.path.exists(target):
             return harness.Outcome.CRASH, "--dry-run wrote " + target
         return outcome, output.strip().splitlines()[-1] if output.strip() and outcome != "accepted" else ""
-
-    def run_case(self, rng, case_dir):
-        text, what = self.mutate(rng, rng.choice(self.seeds))
-        if rng.random() < 0.3:
-            text, more = self.mutate(rng, text)
-            what += ", " + more
-        path = os.path.join(case_dir, "sweep.yaml")
-        with open(path, "wb") as f:
-            f.write(text)
-        outcome, detail = self.run_file(path)
-        return outcome, what, detail, [path]

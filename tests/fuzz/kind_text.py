@@ -33,6 +33,7 @@ YAML_SNIPPETS = ["a: &x 1\nb: *x\n", "x: " + "[" * 3000 + "]" * 3000 + "\n", "x:
 class YamlKind:
     name = "yaml"
     suffix = ".yaml"
+    file_name = "config.yaml"  # what a case's file is called in its directory
 
     def __init__(self, edac, repo, work, timeout):
         self.edac, self.repo, self.work, self.timeout = edac, repo, work, timeout
@@ -84,7 +85,7 @@ class YamlKind:
         if rng.random() < 0.3:
             text, more = self.mutate(rng, text)
             what += ", " + more
-        path = os.path.join(case_dir, "config.yaml")
+        path = os.path.join(case_dir, self.file_name)
         with open(path, "wb") as f:
             f.write(text)
         outcome, detail = self.run_file(path)
