@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/number_text.h"
 #include "core/text.h"
 #include "dashboard/curves.h"
 #include "dashboard/critics_panel.h"
@@ -87,14 +88,8 @@ Response pose_response(const std::string& env_name, const std::map<std::string, 
   if (env_name.empty()) return error_response(400, "no env: add ?env=halfcheetah, hopper or walker2d");
   std::map<std::string, double> values;
   for (const auto& [name, text] : angles) {
-    std::size_t used = 0;
     double v = NAN;
-    try {
-      v = std::stod(text, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != text.size() || !std::isfinite(v))
+    if (!read_finite_number(text, v))
       return error_response(400, "joint '" + printable(name) + "': '" + printable(text) + "' is not a finite number of radians");
     values[name] = v;
   }

@@ -184,8 +184,8 @@ void apply_key(TrainConfig& c, std::string key, const std::string& text, bool is
       bool b = false;
       ok = parse_bool(text, b) && b == (required == "true");
     } else {
-      double d = 0;
-      ok = parse_real(text, d) && d == std::stod(required);
+      double d = 0, r = 0;
+      ok = parse_real(text, d) && parse_real(required, r) && d == r;
     }
     if (!ok)
       throw Error(where + ": " + key + ": only " + (required.empty() ? "an empty value" : required) +
