@@ -66,22 +66,14 @@ py::dict load_dataset(const std::string& path) {
 // Checks a dataset as `edac dataset validate` does: against `env` when given, else the env its
 // metadata or file name names, else without dimensions.
 py::dict validate_dataset(const std::string& path, const std::string& env_name) {
-  const auto d = read(path);
-  const std::string name = !env_name.empty() ? env_name : d->env;
-  std::optional<env::EnvSpec> spec;
-  std::optional<data::ExpectedDims> expected;
-  if (!name.empty()) {
-    spec = env::env_spec(name);
-    expected = data::ExpectedDims{spec->obs_dim, spec->act_dim, spec->nq, spec->nv};
-  }
-  data::validate(*d, expected);
-  const data::ReturnStats stats = data::return_stats(data::split_episodes(*d));
+  const auto [d, spec] = reading(path, [&] { return train::read_checked_dataset(path, env_name); });
+  const data::ReturnStats stats = data::return_stats(data::split_episodes(d));
   py::dict out;
   out["path"] = path;
-  out["format"] = data::from_minari(*d) ? "minari" : "d4rl";
-  out["rows"] = d->rows;
-  out["obs_dim"] = d->obs_dim;
-  out["act_dim"] = d->act_dim;
+  out["format"] = data::from_minari(d) ? "minari" : "d4rl";
+  out["rows"] = d.rows;
+  out["obs_dim"] = d.obs_dim;
+  out["act_dim"] = d.act_dim;
   out["env"] = spec ? py::object(py::str(spec->name)) : py::object(py::none());
   out["episodes"] = stats.episodes;
   out["mean_return"] = stats.mean;

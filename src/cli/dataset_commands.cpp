@@ -16,6 +16,7 @@
 #include "data/published.h"
 #include "data/transitions.h"
 #include "env/environment.h"
+#include "train/dataset.h"
 
 namespace edac::cli {
 namespace {
@@ -53,22 +54,8 @@ std::string d4rl_name(const data::D4rlDataset& ds, const std::optional<env::EnvS
   return spec->name + "-" + ds.kind + "-v2";
 }
 
-// Loads and validates a dataset, against the named env or the one the file says it is for.
-data::D4rlDataset load_checked(const DatasetArgs& o, std::optional<env::EnvSpec>& spec) {
-  data::D4rlDataset ds = data::read_dataset(o.file);
-  const std::string env_name = !o.env.empty() ? o.env : ds.env;
-  std::optional<data::ExpectedDims> expected;
-  if (!env_name.empty()) {
-    spec = env::env_spec(env_name);
-    expected = data::ExpectedDims{spec->obs_dim, spec->act_dim, spec->nq, spec->nv};
-  }
-  data::validate(ds, expected);
-  return ds;
-}
-
 int run_dataset_validate(const DatasetArgs& o) {
-  std::optional<env::EnvSpec> spec;
-  const auto ds = load_checked(o, spec);
+  const auto [ds, spec] = train::read_checked_dataset(o.file, o.env);
   std::printf("%s: valid D4RL dataset, %lld rows, obs %d, act %d%s\n", o.file.c_str(),
               static_cast<long long>(ds.rows), ds.obs_dim, ds.act_dim,
               spec ? (", checked against " + spec->name).c_str() : " (no env known: dimensions not checked)");
@@ -76,8 +63,7 @@ int run_dataset_validate(const DatasetArgs& o) {
 }
 
 int run_dataset_info(const DatasetArgs& o) {
-  std::optional<env::EnvSpec> spec;
-  const auto ds = load_checked(o, spec);
+  const auto [ds, spec] = train::read_checked_dataset(o.file, o.env);
   const bool minari = data::from_minari(ds);
   const auto transitions = data::training_transitions(ds);
   const auto episodes = data::split_episodes(ds);

@@ -23,6 +23,18 @@ std::string home_dir() {
 
 }  // namespace
 
+CheckedDataset read_checked_dataset(const std::string& path, const std::string& env_name) {
+  CheckedDataset c{data::read_dataset(path), std::nullopt};
+  const std::string name = !env_name.empty() ? env_name : c.dataset.env;
+  std::optional<data::ExpectedDims> expected;
+  if (!name.empty()) {
+    c.spec = env::env_spec(name);
+    expected = data::ExpectedDims{c.spec->obs_dim, c.spec->act_dim, c.spec->nq, c.spec->nv};
+  }
+  data::validate(c.dataset, expected);
+  return c;
+}
+
 // The dataset: read, validated against the env, converted to D4RL's transition set, with
 // CORL's reward and observation normalisations.
 
