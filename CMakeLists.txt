@@ -187,9 +187,17 @@ set_property(SOURCE src/core/data_file.cpp APPEND PROPERTY COMPILE_DEFINITIONS
 add_executable(edac src/cli/main.cpp src/cli/common.cpp src/cli/stop_signals.cpp src/cli/bench_commands.cpp
   src/cli/env_commands.cpp src/cli/dataset_commands.cpp src/cli/collect_commands.cpp src/cli/train_commands.cpp
   src/cli/policy_commands.cpp src/cli/dashboard_commands.cpp src/dashboard/server.cpp
-  src/render/gl_context.cpp src/render/video_writer.cpp src/render/episode_video.cpp src/cli/sweep_commands.cpp)
+  src/render/video_writer.cpp src/render/episode_video.cpp src/cli/sweep_commands.cpp)
 target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11 PkgConfig::HTTPLIB OpenGL::EGL)
+
+# One frame of an env's state from MuJoCo's renderer on a headless EGL context: edac render's
+# videos and the Python env's render() (python/), which links it too.
+add_library(edac_render STATIC src/render/gl_context.cpp src/render/frame_renderer.cpp)
+set_target_properties(edac_render PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(edac_render PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
+target_link_libraries(edac_render PUBLIC edac_engine OpenGL::EGL)
+target_link_libraries(edac PRIVATE edac_render)
 
 # An application embedding a trained policy through the public API (edac/policy.h, edac/env.h).
 add_executable(run_policy examples/run_policy.cpp)

@@ -40,7 +40,7 @@ pybind11_add_module(edac_python MODULE NO_EXTRAS
 )
 set_target_properties(edac_python PROPERTIES OUTPUT_NAME _edac LIBRARY_OUTPUT_DIRECTORY ${EDAC_PYTHON_DIR}/edac)
 target_compile_options(edac_python PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
-target_link_libraries(edac_python PRIVATE edac_engine)
+target_link_libraries(edac_python PRIVATE edac_engine edac_render)
 
 # The pure-Python parts, copied beside the extension (configure_file re-copies on change).
 set(EDAC_PYTHON_SOURCES edac/__init__.py edac/spaces.py edac/envs.py edac/training.py

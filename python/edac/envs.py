@@ -30,6 +30,19 @@ def _spaces(constants):
     return observation_space, action_space
 
 
+def _render_settings(render_mode, width, height):
+    """render_mode, width, height as make() takes them, checked before any env work depends on them."""
+    if render_mode not in (None, "rgb_array"):
+        raise _edac.Error(f"render_mode {render_mode!r} is not one of edac's: None or 'rgb_array' "
+                          "(edac renders offscreen; there is no window for 'human')")
+    for name, value in (("width", width), ("height", height)):
+        if not isinstance(value, (int, np.integer)) or isinstance(value, bool):
+            raise TypeError(f"{name} must be an int, not {type(value).__name__}")
+        if not 1 <= value <= 8192:
+            raise _edac.Error(f"{name} {value} is outside 1..8192 pixels")
+    return render_mode, int(width), int(height)
+
+
 class Env(_edac._Env):
     """HalfCheetah, Hopper or Walker2d with gym v2's rules (D4RL's -v2 environments).
 
@@ -38,15 +51,27 @@ class Env(_edac._Env):
     action_space.shape. truncated is the 1000-step time limit (or an unstable simulation,
     info["unstable"]); terminated is the env's own rule (the hopper fell)."""
 
-    metadata = {"render_modes": []}
-    render_mode = None
+    metadata = {"render_modes": ["rgb_array"]}
 
-    def __init__(self, id):
+    def __init__(self, id, render_mode=None, width=480, height=480):
         super().__init__(id)
         self.constants = self._spec  # every constant of the env: dimensions, timestep, reference scores
-        self.spec = EnvSpec(id=id, max_episode_steps=self.constants["max_episode_steps"])
+        self.spec = EnvSpec(id=id, max_episode_steps=self.constants["max_episode_steps"],
+                            kwargs={"render_mode": render_mode, "width": width, "height": height})
         self.observation_space, self.action_space = _spaces(self.constants)
         self.reward_range = (-np.inf, np.inf)
+        self.render_mode, self.width, self.height = _render_settings(render_mode, width, height)
+        # An instance attribute: render_fps is the env's own (1 / dt), as Gymnasium's MuJoCo envs set it.
+        self.metadata = {"render_modes": ["rgb_array"], "render_fps": round(1 / self.constants["dt"])}
+
+    def render(self):
+        """The current state as an (height, width, 3) uint8 RGB array, seen from the side by the
+        camera that follows the robot (the picture `edac render` draws, without its text).
+        Needs render_mode="rgb_array" (Gymnasium's rule: the mode is chosen at make)."""
+        if self.render_mode is None:
+            raise _edac.Error(f"render() needs an env made with render_mode='rgb_array': "
+                              f"edac.make({self.spec.id!r}, render_mode='rgb_array')")
+        return self._render(self.width, self.height)
 
     @property
     def unwrapped(self):
@@ -73,10 +98,12 @@ class Env(_edac._Env):
 class VectorEnv(_edac._VectorEnv):
     """num_envs copies stepped together on worker threads with the GIL released.
 
-    reset(*, seed=None) -> (obs (n, obs_dim), info); step(actions (n, act_dim)) -> (obs,
-    rewards, terminated, truncated, info) as arrays of n. A copy whose episode ended resets
-    itself in the same step: its row of obs is then the new episode's first observation, and
-    info["final_observation"][i] (with info["_final_observation"][i] True) the last one."""
+    reset(*, seed=None, options=None) -> (obs (n, obs_dim), info), seed an int S (copy i gets
+    S + i) or a list of n seeds; step(actions (n, act_dim)) -> (obs, rewards, terminated,
+    truncated, info) as new arrays of n, info in Gymnasium's vector layout (key: n values,
+    "_key": which copies have one). A copy whose episode ended resets itself in the same step:
+    its row of obs is then the new episode's first observation, and info["final_observation"][i]
+    (with info["_final_observation"][i] True) the last one."""
 
     metadata = {"render_modes": [], "autoreset_mode": "same-step"}
     render_mode = None
@@ -110,11 +137,12 @@ class VectorEnv(_edac._VectorEnv):
         return f"<edac.VectorEnv {self.spec.id} x{self.num_envs}>"
 
 
-def make(id, **kwargs):
-    """An env by name (halfcheetah, hopper, walker2d) or D4RL id (hopper-medium-v2)."""
+def make(id, render_mode=None, width=480, height=480, **kwargs):
+    """An env by name (halfcheetah, hopper, walker2d) or D4RL id (hopper-medium-v2);
+    render_mode="rgb_array" makes render() return width × height pictures."""
     if kwargs:
-        raise TypeError(f"edac.make takes no options (got {sorted(kwargs)})")
-    return Env(id)
+        raise TypeError(f"edac.make takes no options but render_mode, width and height (got {sorted(kwargs)})")
+    return Env(id, render_mode=render_mode, width=width, height=height)
 
 
 def make_vec(id, num_envs=1, threads=0):

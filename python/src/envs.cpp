@@ -3,13 +3,16 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <cstring>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "arrays.h"
 #include "bindings.h"
 #include "core/error.h"
 #include "env/rollout.h"
+#include "render/frame_renderer.h"
 
 namespace py = pybind11;
 
@@ -32,6 +35,15 @@ std::optional<std::uint64_t> seed_argument(py::handle seed) {
   if (value < py::int_(0) || value >= py::int_(1).attr("__lshift__")(64))
     throw Error("seed " + std::string(py::str(seed)) + " is outside [0, 2**64)");
   return value.cast<std::uint64_t>();
+}
+
+void check_no_options(py::handle options) {
+  if (options.is_none()) return;
+  if (!py::isinstance<py::dict>(options)) throw py::type_error("options must be a dict or None");
+  if (py::len(options) > 0)
+    throw Error("reset: edac's environments take no options (got " +
+                std::string(py::str(py::list(py::reinterpret_borrow<py::object>(options)))) +
+                "); set a state with set_state(qpos, qvel)");
 }
 
 py::dict spec_dict(const env::EnvSpec& s) {
@@ -98,14 +110,7 @@ class PyEnv {
   explicit PyEnv(const std::string& name) : id_(name), env_(env::make_env(name)) {}
 
   py::tuple reset(py::handle seed, py::handle options) {
-    if (!options.is_none()) {
-      if (!py::isinstance<py::dict>(options))
-        throw py::type_error("options must be a dict or None");
-      if (py::len(options) > 0)
-        throw Error("reset: edac's environments take no options (got " +
-                    std::string(py::str(py::list(py::reinterpret_borrow<py::object>(options)))) +
-                    "); set a state with set_state(qpos, qvel)");
-    }
+    check_no_options(options);
     const std::uint64_t episode_seed = seeds_.next(seed_argument(seed));
     const std::vector<double> obs = env_->reset(episode_seed);
     py::dict info;
@@ -145,6 +150,25 @@ class PyEnv {
         env_->reset(seeds_.next(std::nullopt));
   }
 
+  // The current state as a (height, width, 3) uint8 picture, rows top to bottom, from the track
+  // camera: what `edac render` draws, without its text. The renderer (and its OpenGL context)
+  // is made at the first call, so an env works without EGL until it is asked for a picture.
+  // The GIL stays held: the picture is of the state no other thread is stepping.
+  py::array_t<std::uint8_t> render(int width, int height) {
+    if (!renderer_ || renderer_->width() != width || renderer_->height() != height) {
+      renderer_.reset();
+      renderer_ = std::make_unique<render::FrameRenderer>(env_->model(), width, height);
+      frame_.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3);
+    }
+    renderer_->draw(env_->data(), frame_.data());
+    py::array_t<std::uint8_t> image({height, width, 3});
+    std::uint8_t* out = image.mutable_data();
+    const std::size_t row = static_cast<std::size_t>(width) * 3;
+    for (int y = 0; y < height; ++y)  // OpenGL's rows run bottom to top
+      std::memcpy(out + static_cast<std::size_t>(y) * row, frame_.data() + static_cast<std::size_t>(height - 1 - y) * row, row);
+    return image;
+  }
+
   py::array_t<double> observation() const { return copy_array(env_->observation()); }
   double normalized_score(double episode_return) const { return env::normalized_score(env_->spec(), episode_return); }
   const env::EnvSpec& spec() const { return env_->spec(); }
@@ -155,6 +179,8 @@ class PyEnv {
   std::string id_;
   std::unique_ptr<env::Environment> env_;
   EpisodeSeeds seeds_;
+  std::unique_ptr<render::FrameRenderer> renderer_;  // after env_: freed before the model it draws
+  std::vector<std::uint8_t> frame_;
 };
 
 }  // namespace
@@ -170,6 +196,8 @@ void bind_envs(py::module_& m) {
       .def("get_state", &PyEnv::get_state, "(qpos, qvel) copies of the simulator state")
       .def("set_state", &PyEnv::set_state, py::arg("qpos"), py::arg("qvel"),
            "Sets qpos and qvel (then mj_forward), as gym's set_state")
+      .def("_render", &PyEnv::render, py::arg("width"), py::arg("height"),
+           "The current state as a (height, width, 3) uint8 array; use render() with render_mode='rgb_array'")
       .def("_observation", &PyEnv::observation)
       .def("_bench_steps", &PyEnv::bench_steps, py::arg("actions"))
       .def("normalized_score", &PyEnv::normalized_score, py::arg("episode_return"),

@@ -26,6 +26,9 @@ class EpisodeSeeds {
 // A Python seed (a non-negative int below 2^64, or None); anything else is refused by name.
 std::optional<std::uint64_t> seed_argument(pybind11::handle seed);
 
+// reset's `options`: None or an empty dict (the envs have none); anything else is refused by name.
+void check_no_options(pybind11::handle options);
+
 // The spec as a dict of its constants (id, dimensions, limits, timestep, reference scores).
 pybind11::dict spec_dict(const env::EnvSpec& spec);
 

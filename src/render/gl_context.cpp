@@ -44,12 +44,18 @@ GlContext::GlContext() {
   if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, context)) fail("eglMakeCurrent");
 }
 
+void GlContext::make_current() {
+  if (!eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_)) fail("eglMakeCurrent");
+}
+
+void GlContext::release() noexcept { eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT); }
+
 // The display stays initialised (no eglTerminate): EGL's displays are per process and the next
 // context (the dashboard's next video) reuses it, and terminating unloads Mesa's driver, whose
 // remaining allocations then look like leaks from an unknown module to LeakSanitizer.
 GlContext::~GlContext() {
   if (context_) {
-    eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    release();
     eglDestroyContext(display_, context_);
   }
 }

@@ -14,6 +14,12 @@ class GlContext {
   GlContext(const GlContext&) = delete;
   GlContext& operator=(const GlContext&) = delete;
 
+  // Makes the context current on the calling thread (a context is current on one thread at a
+  // time: release() it on the thread that used it first). Throws edac::Error when EGL refuses.
+  void make_current();
+  // Leaves the calling thread without a current context.
+  void release() noexcept;
+
  private:
   void* display_ = nullptr;
   void* context_ = nullptr;

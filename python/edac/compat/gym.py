@@ -8,14 +8,14 @@ The dataset of a D4RL id is found as ``edac train`` finds it (~/.d4rl/datasets, 
 import numpy as np
 
 from .. import _edac
-from ..envs import Env
+from ..envs import Env, _render_settings
 from . import gym_wrappers as wrappers  # noqa: F401  (gym.wrappers.TransformObservation, ...)
 
 
 class OfflineEnv:
     """An edac env with the old gym API and D4RL's dataset methods."""
 
-    metadata = {"render.modes": []}
+    metadata = {"render.modes": ["rgb_array"]}
 
     def __init__(self, id, dataset_path=None, data_dir=None):
         self._env = Env(id)
@@ -50,6 +50,14 @@ class OfflineEnv:
         if truncated:
             info["TimeLimit.truncated"] = not terminated
         return obs, reward, done, info
+
+    def render(self, mode="human", width=500, height=500):
+        """Old gym's MuJoCo render: mode="rgb_array" gives the current state as a (height, width,
+        3) uint8 picture (500 x 500 by default, as gym's); there is no window for "human"."""
+        if mode != "rgb_array":
+            raise _edac.Error(f"render(mode={mode!r}): edac renders offscreen only; use mode='rgb_array'")
+        _render_settings(mode, width, height)
+        return self._env._render(width, height)
 
     def get_normalized_score(self, score):
         """D4RL's normalised score as D4RL returns it: a fraction, (score − random) / (expert − random)."""
