@@ -1,10 +1,19 @@
 // edac.make_vec: n copies of an environment stepped together on worker threads (the engine's
 // ThreadPool) with the GIL released. Episodes reset themselves when they end (the observation
 // returned is then the next episode's first; the last one is in info["final_observation"]).
+//
+// What a step holds the GIL for is kept small, since it is the serial part of every step: the
+// arrays it returns are made by NumPy's constructor alone, before the copies step, and filled
+// by the worker threads (row or element i by the thread that steps copy i); the info dict is
+// built from interned keys. The arrays are new each step, as Gymnasium's vector envs return
+// copies by default, so an observation kept from one step is never overwritten by the next.
 #include <pybind11/numpy.h>
 
 #include <algorithm>
+#include <cstring>
+#include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +28,80 @@ namespace py = pybind11;
 namespace edac::python {
 namespace {
 
+// A new C-contiguous array of `type` (NumPy's type number) and `dims`, uninitialised: NumPy's
+// constructor with none of the shape and stride handling of py::array around it.
+struct NewArray {
+  py::object array;
+  void* data;
+  NewArray(int type, std::initializer_list<Py_intptr_t> dims) {
+    const auto& api = py::detail::npy_api::get();
+    PyObject* descr = api.PyArray_DescrFromType_(type);  // a new reference, which the constructor takes
+    PyObject* a = descr ? api.PyArray_NewFromDescr_(api.PyArray_Type_, descr, static_cast<int>(dims.size()), dims.begin(),
+                                                    nullptr, nullptr, 0, nullptr)
+                        : nullptr;
+    if (!a) throw py::error_already_set();
+    array = py::reinterpret_steal<py::object>(a);
+    data = py::detail::array_proxy(a)->data;
+  }
+  double* doubles() const { return static_cast<double*>(data); }
+  bool* bools() const { return static_cast<bool*>(data); }
+};
+
+// The keys of a step's info dict, made once.
+struct VectorInfoKeys {
+  py::str reward_forward{"reward_forward"}, reward_healthy{"reward_healthy"}, reward_ctrl{"reward_ctrl"},
+      x_position_before{"x_position_before"}, x_position{"x_position"}, x_velocity{"x_velocity"},
+      unstable{"unstable"}, final_observation{"final_observation"};
+  // Gymnasium's vector info: beside each key, "_key" says which copies have a value.
+  py::str has_reward_forward{"_reward_forward"}, has_reward_healthy{"_reward_healthy"},
+      has_reward_ctrl{"_reward_ctrl"}, has_x_position_before{"_x_position_before"}, has_x_position{"_x_position"},
+      has_x_velocity{"_x_velocity"}, has_unstable{"_unstable"}, has_final_observation{"_final_observation"};
+};
+const VectorInfoKeys& vector_info_keys() {
+  static const VectorInfoKeys* keys = new VectorInfoKeys();  // never destroyed: Python may be gone at exit
+  return *keys;
+}
+
+void set_item(py::dict& d, const py::str& key, const py::object& value) {
+  if (PyDict_SetItem(d.ptr(), key.ptr(), value.ptr()) != 0) throw py::error_already_set();
+}
+
+// The copies' seeds for reset(seed=...): an int S seeds copy i with S + i (Gymnasium's rule), a
+// list or tuple of n ints (None: that copy goes on to its next episode) one each.
+std::vector<std::optional<std::uint64_t>> copy_seeds(py::handle seed, int n) {
+  std::vector<std::optional<std::uint64_t>> seeds(static_cast<std::size_t>(n));
+  if (py::isinstance<py::list>(seed) || py::isinstance<py::tuple>(seed)) {
+    const py::sequence list = py::reinterpret_borrow<py::sequence>(seed);
+    if (static_cast<int>(py::len(list)) != n)
+      throw Error("reset: seed is a list of " + std::to_string(py::len(list)) + " seeds; the vector env has " +
+                  std::to_string(n) + " copies (pass one per copy, or one int for all)");
+    for (int i = 0; i < n; ++i) {
+      try {
+        seeds[static_cast<std::size_t>(i)] = seed_argument(list[static_cast<std::size_t>(i)]);
+      } catch (py::type_error& e) {
+        throw py::type_error("seed[" + std::to_string(i) + "]: " + e.what());
+      } catch (const Error& e) {
+        throw Error("seed[" + std::to_string(i) + "]: " + e.what());
+      }
+    }
+    return seeds;
+  }
+  const std::optional<std::uint64_t> base = seed_argument(seed);
+  if (!base) return seeds;
+  if (*base > std::numeric_limits<std::uint64_t>::max() - static_cast<std::uint64_t>(n - 1))
+    throw Error("seed " + std::to_string(*base) + " + " + std::to_string(n - 1) + " (the last copy's seed) is outside [0, 2**64)");
+  for (int i = 0; i < n; ++i) seeds[static_cast<std::size_t>(i)] = *base + static_cast<std::uint64_t>(i);
+  return seeds;
+}
+
+// Gymnasium's "_key" mask of the keys every copy has a value for: one read-only array of n trues.
+py::array_t<bool> all_true(int n) {
+  py::array_t<bool> mask(n);
+  std::fill(mask.mutable_data(), mask.mutable_data() + n, true);
+  mask.attr("flags").attr("writeable") = false;
+  return mask;
+}
+
 class VectorEnv {
  public:
   VectorEnv(const std::string& name, int num_envs, int threads) {
@@ -26,7 +109,7 @@ class VectorEnv {
     if (threads < 0) throw Error("make_vec: threads must be 0 (one per env, up to the cores) or more");
     for (int i = 0; i < num_envs; ++i) envs_.push_back(env::make_env(name));
     seeds_.resize(num_envs);
-    results_.resize(num_envs);
+    all_true_ = all_true(num_envs);
     const int workers = threads > 0 ? threads : std::min(num_envs, available_cores());
     pool_ = std::make_unique<ThreadPool>(std::max(1, workers));
     id_ = name;
@@ -35,76 +118,100 @@ class VectorEnv {
   int num_envs() const { return static_cast<int>(envs_.size()); }
   const env::EnvSpec& spec() const { return envs_[0]->spec(); }
 
-  // Env i starts from seed + i, as Gymnasium's vector envs seed their copies.
-  py::tuple reset(py::handle seed) {
-    std::optional<std::uint64_t> base = seed_argument(seed);
-    if (!base && !seeded_) base = 0;  // never seeded: as seed 0, which still gives each copy its own episodes
-    seeded_ = true;
+  py::tuple reset(py::handle seed, py::handle options) {
+    check_no_options(options);
     const int n = num_envs(), D = spec().obs_dim;
-    std::vector<std::uint64_t> episode_seeds(n);
-    for (int i = 0; i < n; ++i)
-      episode_seeds[i] = seeds_[i].next(base ? std::optional<std::uint64_t>(*base + static_cast<std::uint64_t>(i)) : std::nullopt);
+    std::vector<std::optional<std::uint64_t>> seeds = copy_seeds(seed, n);
+    // Never seeded: as seed 0, which still gives each copy its own episodes (copy i: seed i).
+    if (!seeded_)
+      for (int i = 0; i < n; ++i)
+        if (!seeds[static_cast<std::size_t>(i)]) seeds[static_cast<std::size_t>(i)] = static_cast<std::uint64_t>(i);
+    seeded_ = true;
+    std::vector<std::uint64_t> episode_seeds(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) episode_seeds[static_cast<std::size_t>(i)] = seeds_[i].next(seeds[static_cast<std::size_t>(i)]);
     py::array_t<double> obs({n, D});
     double* out = obs.mutable_data();
     {
       py::gil_scoped_release release;
-      pool_->run(n, [&](std::size_t i, int) {
+      pool_->run(static_cast<std::size_t>(n), [&](std::size_t i, int) {
         const std::vector<double> o = envs_[i]->reset(episode_seeds[i]);
-        std::copy(o.begin(), o.end(), out + i * D);
+        std::copy(o.begin(), o.end(), out + i * static_cast<std::size_t>(D));
       });
     }
     py::dict info;
     info["episode_seed"] = py::array_t<std::uint64_t>(n, episode_seeds.data());
+    info["_episode_seed"] = all_true_;
     return py::make_tuple(obs, info);
   }
 
   py::tuple step(py::handle actions) {
-    const int n = num_envs(), D = spec().obs_dim, A = spec().act_dim;
+    const int n = num_envs(), A = spec().act_dim;
+    const std::size_t D = static_cast<std::size_t>(spec().obs_dim);
     // All actions are checked before any env steps, so a refusal leaves every env as it was.
     const CheckedArray<double> a = double_input(actions, "actions", {n, A}, /*finite=*/true);
-    py::array_t<double> obs({n, D}), final_obs({n, D}), reward(n), forward(n), healthy(n), ctrl(n), x_before(n),
-        x_after(n);
-    py::array_t<bool> terminated(n), truncated(n), unstable(n), ended(n);
-    double* o = obs.mutable_data();
-    double* fo = final_obs.mutable_data();
+    constexpr int F = py::detail::npy_api::NPY_DOUBLE_, B = py::detail::npy_api::NPY_BOOL_;
+    const Py_intptr_t rows = n, cols = static_cast<Py_intptr_t>(D);
+    const NewArray obs(F, {rows, cols}), final_obs(F, {rows, cols}), reward(F, {rows}), forward(F, {rows}),
+        healthy(F, {rows}), ctrl(F, {rows}), x_before(F, {rows}), x_after(F, {rows}), terminated(B, {rows}),
+        truncated(B, {rows}), unstable(B, {rows}), ended(B, {rows});
     {
       py::gil_scoped_release release;
-      pool_->run(n, [&](std::size_t i, int) {
-        env::StepResult r = envs_[i]->step({a.data + i * A, static_cast<std::size_t>(A)});
+      pool_->run(static_cast<std::size_t>(n), [&](std::size_t i, int) {
+        env::StepResult r = envs_[i]->step({a.data + i * static_cast<std::size_t>(A), static_cast<std::size_t>(A)});
+        reward.doubles()[i] = r.reward;
+        terminated.bools()[i] = r.terminated;
+        truncated.bools()[i] = r.truncated || r.unstable;  // an unstable simulation cannot go on
+        unstable.bools()[i] = r.unstable;
+        ended.bools()[i] = r.done();
+        forward.doubles()[i] = r.terms.forward;
+        healthy.doubles()[i] = r.terms.healthy;
+        ctrl.doubles()[i] = -r.terms.ctrl_cost;
+        x_before.doubles()[i] = r.x_before;
+        x_after.doubles()[i] = r.x_after;
+        double* final_row = final_obs.doubles() + i * D;
         if (r.done()) {
-          std::copy(r.observation.begin(), r.observation.end(), fo + i * D);
+          std::copy(r.observation.begin(), r.observation.end(), final_row);
           r.observation = envs_[i]->reset(seeds_[i].next(std::nullopt));
         } else {
-          std::fill(fo + i * D, fo + (i + 1) * D, 0.0);
+          std::fill(final_row, final_row + D, 0.0);
         }
-        std::copy(r.observation.begin(), r.observation.end(), o + i * D);
-        results_[i] = std::move(r);
+        std::copy(r.observation.begin(), r.observation.end(), obs.doubles() + i * D);
       });
     }
-    for (int i = 0; i < n; ++i) {
-      const env::StepResult& r = results_[i];
-      reward.mutable_at(i) = r.reward;
-      terminated.mutable_at(i) = r.terminated;
-      truncated.mutable_at(i) = r.truncated || r.unstable;
-      unstable.mutable_at(i) = r.unstable;
-      ended.mutable_at(i) = r.done();
-      forward.mutable_at(i) = r.terms.forward;
-      healthy.mutable_at(i) = r.terms.healthy;
-      ctrl.mutable_at(i) = -r.terms.ctrl_cost;
-      x_before.mutable_at(i) = r.x_before;
-      x_after.mutable_at(i) = r.x_after;
-    }
+    const VectorInfoKeys& k = vector_info_keys();
     py::dict info;
-    info["reward_forward"] = forward;
-    info["reward_healthy"] = healthy;
-    info["reward_ctrl"] = ctrl;
-    info["x_position_before"] = x_before;
-    info["x_position"] = x_after;
-    info["x_velocity"] = forward;
-    info["unstable"] = unstable;
-    info["final_observation"] = final_obs;
-    info["_final_observation"] = ended;
-    return py::make_tuple(obs, reward, terminated, truncated, info);
+    set_item(info, k.reward_forward, forward.array);
+    set_item(info, k.has_reward_forward, all_true_);
+    set_item(info, k.reward_healthy, healthy.array);
+    set_item(info, k.has_reward_healthy, all_true_);
+    set_item(info, k.reward_ctrl, ctrl.array);
+    set_item(info, k.has_reward_ctrl, all_true_);
+    set_item(info, k.x_position_before, x_before.array);
+    set_item(info, k.has_x_position_before, all_true_);
+    set_item(info, k.x_position, x_after.array);
+    set_item(info, k.has_x_position, all_true_);
+    set_item(info, k.x_velocity, forward.array);  // the forward reward term is the x velocity
+    set_item(info, k.has_x_velocity, all_true_);
+    set_item(info, k.unstable, unstable.array);
+    set_item(info, k.has_unstable, all_true_);
+    set_item(info, k.final_observation, final_obs.array);
+    set_item(info, k.has_final_observation, ended.array);
+    return py::make_tuple(obs.array, reward.array, terminated.array, truncated.array, std::move(info));
+  }
+
+  // The C++ baseline of bench/python_env.py: rounds of actions (rounds, n, act_dim) stepped here,
+  // one pool run per round as step() does, ended episodes reset, with no Python between rounds:
+  // make_vec's rate without its Python part, to tell the cost of that part from the pool's.
+  void bench_steps(py::handle actions) {
+    const int n = num_envs(), A = spec().act_dim;
+    const CheckedArray<double> a = double_input(actions, "actions", {-1, n, A}, /*finite=*/true);
+    const std::size_t round_size = static_cast<std::size_t>(n) * static_cast<std::size_t>(A);
+    py::gil_scoped_release release;
+    for (py::ssize_t t = 0; t < a.rows(); ++t)
+      pool_->run(static_cast<std::size_t>(n), [&](std::size_t i, int) {
+        const double* action = a.data + static_cast<std::size_t>(t) * round_size + i * static_cast<std::size_t>(A);
+        if (envs_[i]->step({action, static_cast<std::size_t>(A)}).done()) envs_[i]->reset(seeds_[i].next(std::nullopt));
+      });
   }
 
   const std::string& id() const { return id_; }
@@ -114,7 +221,7 @@ class VectorEnv {
   std::string id_;
   std::vector<std::unique_ptr<env::Environment>> envs_;
   std::vector<EpisodeSeeds> seeds_;
-  std::vector<env::StepResult> results_;
+  py::array_t<bool> all_true_;
   std::unique_ptr<ThreadPool> pool_;
   bool seeded_ = false;
 };
@@ -124,11 +231,13 @@ class VectorEnv {
 void bind_vector_env(py::module_& m) {
   py::class_<VectorEnv>(m, "_VectorEnv", "n copies of an env stepped on worker threads; use edac.make_vec")
       .def(py::init<const std::string&, int, int>(), py::arg("id"), py::arg("num_envs"), py::arg("threads") = 0)
-      .def("reset", &VectorEnv::reset, py::kw_only(), py::arg("seed") = py::none(),
-           "Resets every copy (copy i from seed + i): (observations (n, obs_dim), info)")
+      .def("reset", &VectorEnv::reset, py::kw_only(), py::arg("seed") = py::none(), py::arg("options") = py::none(),
+           "Resets every copy: (observations (n, obs_dim), info). seed=S seeds copy i with S + i; "
+           "seed=[s0, s1, ...] gives each copy its own (None: its next episode)")
       .def("step", &VectorEnv::step, py::arg("actions"),
            "Steps every copy with actions (n, act_dim): (observations, rewards, terminated, truncated, info); "
            "an ended episode resets itself, its last observation in info['final_observation']")
+      .def("_bench_steps", &VectorEnv::bench_steps, py::arg("actions"))
       .def_property_readonly("num_envs", &VectorEnv::num_envs)
       .def_property_readonly("threads", &VectorEnv::threads)
       .def_property_readonly("_id", &VectorEnv::id)
