@@ -105,10 +105,10 @@ class VectorEnv(_edac._VectorEnv):
     its row of obs is then the new episode's first observation, and info["final_observation"][i]
     (with info["_final_observation"][i] True) the last one."""
 
-    metadata = {"render_modes": [], "autoreset_mode": "same-step"}
-    render_mode = None
+    metadata = {"render_modes": ["rgb_array"], "autoreset_mode": "same-step"}
 
-    def __init__(self, id, num_envs, threads=0):
+    def __init__(self, id, num_envs, threads=0, render_mode=None, width=480, height=480):
+        self.render_mode, self.width, self.height = _render_settings(render_mode, width, height)
         super().__init__(id, num_envs, threads)
         self.constants = self._spec
         self.spec = EnvSpec(id=id, max_episode_steps=self.constants["max_episode_steps"])
@@ -118,6 +118,16 @@ class VectorEnv(_edac._VectorEnv):
         single = self.single_action_space
         self.action_space = Box(np.broadcast_to(single.low, (n,) + single.shape),
                                 np.broadcast_to(single.high, (n,) + single.shape), (n,) + single.shape, np.float32)
+        self.metadata = {"render_modes": ["rgb_array"], "autoreset_mode": "same-step",
+                         "render_fps": round(1 / self.constants["dt"])}
+
+    def render(self):
+        """A tuple of num_envs (height, width, 3) uint8 pictures, one per copy, drawn in parallel
+        (Gymnasium's vector render). Needs render_mode="rgb_array"."""
+        if self.render_mode is None:
+            raise _edac.Error(f"render() needs a vector env made with render_mode='rgb_array': "
+                              f"edac.make_vec({self.spec.id!r}, {self.num_envs}, render_mode='rgb_array')")
+        return self._render(self.width, self.height)
 
     @property
     def unwrapped(self):
@@ -145,6 +155,7 @@ def make(id, render_mode=None, width=480, height=480, **kwargs):
     return Env(id, render_mode=render_mode, width=width, height=height)
 
 
-def make_vec(id, num_envs=1, threads=0):
-    """num_envs copies of an env on min(num_envs, cores) threads (or `threads`)."""
-    return VectorEnv(id, num_envs, threads)
+def make_vec(id, num_envs=1, threads=0, render_mode=None, width=480, height=480):
+    """num_envs copies of an env on min(num_envs, cores) threads (or `threads`);
+    render_mode="rgb_array" makes render() return one width × height picture per copy."""
+    return VectorEnv(id, num_envs, threads, render_mode=render_mode, width=width, height=height)

@@ -37,6 +37,15 @@ std::optional<std::uint64_t> seed_argument(py::handle seed) {
   return value.cast<std::uint64_t>();
 }
 
+py::array_t<std::uint8_t> image_array(const std::uint8_t* bottom_up, int width, int height) {
+  py::array_t<std::uint8_t> image({height, width, 3});
+  std::uint8_t* out = image.mutable_data();
+  const std::size_t row = static_cast<std::size_t>(width) * 3;
+  for (int y = 0; y < height; ++y)
+    std::memcpy(out + static_cast<std::size_t>(y) * row, bottom_up + static_cast<std::size_t>(height - 1 - y) * row, row);
+  return image;
+}
+
 void check_no_options(py::handle options) {
   if (options.is_none()) return;
   if (!py::isinstance<py::dict>(options)) throw py::type_error("options must be a dict or None");
@@ -161,12 +170,7 @@ class PyEnv {
       frame_.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3);
     }
     renderer_->draw(env_->data(), frame_.data());
-    py::array_t<std::uint8_t> image({height, width, 3});
-    std::uint8_t* out = image.mutable_data();
-    const std::size_t row = static_cast<std::size_t>(width) * 3;
-    for (int y = 0; y < height; ++y)  // OpenGL's rows run bottom to top
-      std::memcpy(out + static_cast<std::size_t>(y) * row, frame_.data() + static_cast<std::size_t>(height - 1 - y) * row, row);
-    return image;
+    return image_array(frame_.data(), width, height);
   }
 
   py::array_t<double> observation() const { return copy_array(env_->observation()); }

@@ -1,6 +1,7 @@
 // The environments from Python with the Gymnasium API (edac.Env, edac.make), over
 // env::make_env and env::Environment: the engine's own stepping, nothing re-implemented.
 #pragma once
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
 #include <cstdint>
@@ -25,6 +26,10 @@ class EpisodeSeeds {
 
 // A Python seed (a non-negative int below 2^64, or None); anything else is refused by name.
 std::optional<std::uint64_t> seed_argument(pybind11::handle seed);
+
+// A frame as render::FrameRenderer draws it (width × height RGB, rows bottom to top, as OpenGL
+// reads them) as Gymnasium's rgb_array: a (height, width, 3) uint8 array, rows top to bottom.
+pybind11::array_t<std::uint8_t> image_array(const std::uint8_t* bottom_up, int width, int height);
 
 // reset's `options`: None or an empty dict (the envs have none); anything else is refused by name.
 void check_no_options(pybind11::handle options);

@@ -22,6 +22,7 @@
 #include "core/error.h"
 #include "core/thread_pool.h"
 #include "envs.h"
+#include "render/frame_renderer.h"
 
 namespace py = pybind11;
 
@@ -214,6 +215,25 @@ class VectorEnv {
       });
   }
 
+  // Each copy's current state as a (height, width, 3) uint8 array, drawn on the worker threads
+  // (each copy has its own renderer and OpenGL context, made at the first call).
+  py::tuple render(int width, int height) {
+    const std::size_t n = envs_.size();
+    if (renderers_.empty() || renderers_[0]->width() != width || renderers_[0]->height() != height) {
+      renderers_.clear();
+      for (std::size_t i = 0; i < n; ++i)
+        renderers_.push_back(std::make_unique<render::FrameRenderer>(envs_[i]->model(), width, height));
+      frames_.assign(n, std::vector<std::uint8_t>(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3));
+    }
+    {
+      py::gil_scoped_release release;
+      pool_->run(n, [&](std::size_t i, int) { renderers_[i]->draw(envs_[i]->data(), frames_[i].data()); });
+    }
+    py::tuple out(n);
+    for (std::size_t i = 0; i < n; ++i) out[i] = image_array(frames_[i].data(), width, height);
+    return out;
+  }
+
   const std::string& id() const { return id_; }
   int threads() const { return pool_->num_threads(); }
 
@@ -222,6 +242,8 @@ class VectorEnv {
   std::vector<std::unique_ptr<env::Environment>> envs_;
   std::vector<EpisodeSeeds> seeds_;
   py::array_t<bool> all_true_;
+  std::vector<std::unique_ptr<render::FrameRenderer>> renderers_;  // after envs_: freed before the models they draw
+  std::vector<std::vector<std::uint8_t>> frames_;
   std::unique_ptr<ThreadPool> pool_;
   bool seeded_ = false;
 };
@@ -238,6 +260,8 @@ void bind_vector_env(py::module_& m) {
            "Steps every copy with actions (n, act_dim): (observations, rewards, terminated, truncated, info); "
            "an ended episode resets itself, its last observation in info['final_observation']")
       .def("_bench_steps", &VectorEnv::bench_steps, py::arg("actions"))
+      .def("_render", &VectorEnv::render, py::arg("width"), py::arg("height"),
+           "Each copy's state as a (height, width, 3) uint8 array; use render() with render_mode='rgb_array'")
       .def_property_readonly("num_envs", &VectorEnv::num_envs)
       .def_property_readonly("threads", &VectorEnv::threads)
       .def_property_readonly("_id", &VectorEnv::id)

@@ -94,3 +94,17 @@ def test_old_gym_render():
     assert frame.shape == (H, W, 3) and np.array_equal(frame, rendering_env().render())
     with pytest.raises(edac.Error, match="mode='rgb_array'"):
         env.render()
+
+
+def test_vector_env_renders_each_copy_as_the_single_env():
+    vec = edac.make_vec("hopper", 3, render_mode="rgb_array", width=W, height=H)
+    vec.reset(seed=[3, 3, 8])
+    frames = vec.render()
+    assert isinstance(frames, tuple) and len(frames) == 3
+    assert all(f.shape == (H, W, 3) and f.dtype == np.uint8 for f in frames)
+    assert np.array_equal(frames[0], rendering_env().render()) and np.array_equal(frames[1], frames[0])
+    vec.step(np.array([[0.5, -0.5, 0.5], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]))
+    moved = vec.render()
+    assert not np.array_equal(moved[0], moved[1])  # the copies are drawn from their own states
+    with pytest.raises(edac.Error, match="render_mode='rgb_array'"):
+        edac.make_vec("hopper", 2).render()
