@@ -10,7 +10,7 @@
 #include <pybind11/numpy.h>
 
 #include <algorithm>
-#include <cstring>
+#include <initializer_list>
 #include <limits>
 #include <memory>
 #include <optional>

@@ -1,7 +1,7 @@
-// `edac render`: a policy's episodes as a video, drawn by MuJoCo's own renderer (mjr_*) on a
-// headless OpenGL context (gl_context.h) from the model's "track" camera, which follows the
-// robot's centre of mass from the side, with the episode, step and return so far in the top
-// left corner; encoded by ffmpeg (video_writer.h). The episodes are the one rollout's
+// `edac render`: a policy's episodes as a video, each step's frame drawn by frame_renderer.h
+// (MuJoCo's own renderer on a headless OpenGL context, from the model's "track" camera, which
+// follows the robot's centre of mass from the side), with the episode, step and return so far
+// in the top left corner; encoded by ffmpeg (video_writer.h). The episodes are the one rollout's
 // (env::rollout) with the deterministic policy, so a video shows what `edac eval` scores.
 #pragma once
 #include <cstdint>
