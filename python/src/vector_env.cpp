@@ -221,8 +221,10 @@ class VectorEnv {
     const std::size_t n = envs_.size();
     if (renderers_.empty() || renderers_[0]->width() != width || renderers_[0]->height() != height) {
       renderers_.clear();
+      std::vector<std::unique_ptr<render::FrameRenderer>> made;  // kept only when every copy has one
       for (std::size_t i = 0; i < n; ++i)
-        renderers_.push_back(std::make_unique<render::FrameRenderer>(envs_[i]->model(), width, height));
+        made.push_back(std::make_unique<render::FrameRenderer>(envs_[i]->model(), width, height));
+      renderers_ = std::move(made);
       frames_.assign(n, std::vector<std::uint8_t>(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 3));
     }
     {

@@ -78,11 +78,16 @@ def test_without_egl_the_env_still_works_and_render_says_why():
     script = ("import edac, numpy as np\n"
               "env = edac.make('hopper', render_mode='rgb_array', width=32, height=32)\n"
               "env.reset(seed=0); env.step(np.zeros(3))\n"
-              "try:\n    env.render()\nexcept edac.Error as e:\n    print('refused:', e)\n")
+              "try:\n    env.render()\nexcept edac.Error as e:\n    print('refused:', e)\n"
+              "vec = edac.make_vec('hopper', 2, render_mode='rgb_array', width=32, height=32)\n"
+              "vec.reset(seed=0)\n"
+              "for _ in range(2):\n"
+              "    try:\n        vec.render()\n    except edac.Error as e:\n        print('vector refused:', e)\n")
     environment = dict(os.environ, __EGL_VENDOR_LIBRARY_FILENAMES=os.devnull, __EGL_VENDOR_LIBRARY_DIRS=os.devnull)
     r = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=environment, timeout=120)
     assert r.returncode == 0, r.stderr
     assert "refused: cannot make a headless OpenGL context" in r.stdout and "libegl-mesa0" in r.stdout, r.stdout
+    assert r.stdout.count("vector refused: cannot make a headless OpenGL context") == 2, r.stdout
 
 
 def test_old_gym_render():
