@@ -136,6 +136,20 @@ def snapshot(folder):
     return out
 
 
+failures = []  # what check() found wrong, for the test's exit status
+
+
+def check(condition, what):
+    """Records and prints a failed expectation; the test goes on to check the rest."""
+    if not condition:
+        failures.append(what)
+        print("FAIL:", what, flush=True)
+
+
+def exit_with_failures():
+    if failures:
+        sys.exit(f"{len(failures)} failures")
+
+
 if __name__ == "__main__":  # fixture.py EDAC WORK: for the browser test (Node)
-    import sys
     print(make(sys.argv[1], sys.argv[2]))

@@ -17,15 +17,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(__file__))
 import fixture  # noqa: E402
-from fixture import get, get_json, start  # noqa: E402
-
-failures = []
-
-
-def check(condition, what):
-    if not condition:
-        failures.append(what)
-        print("FAIL:", what, flush=True)
+from fixture import check, get, get_json, start  # noqa: E402
 
 
 def main():
@@ -212,8 +204,7 @@ def main():
     before.pop(completed), after.pop(completed)
     check(before == after, "the runs folder is as it was: the dashboard wrote nothing")
     check_sweep_folder(edac, work)
-    if failures:
-        sys.exit(f"{len(failures)} failures")
+    fixture.exit_with_failures()
     print("dashboard server: all checks passed")
 
 

@@ -13,15 +13,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(__file__))
 import fixture  # noqa: E402
-from fixture import get, get_json, start  # noqa: E402
-
-failures = []
-
-
-def check(condition, what):
-    if not condition:
-        failures.append(what)
-        print("FAIL:", what, flush=True)
+from fixture import check, get, get_json, start  # noqa: E402
 
 
 def probe(path):
@@ -76,8 +68,7 @@ def main():
         server.terminate()
         server.wait(timeout=10)
     check(fixture.snapshot(runs) == before, "the runs folder is as it was: the video was not written into the run")
-    if failures:
-        sys.exit(f"{len(failures)} failures")
+    fixture.exit_with_failures()
     print("dashboard rollout video: all checks passed")
 
 
