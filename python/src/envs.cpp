@@ -75,18 +75,12 @@ py::dict spec_dict(const env::EnvSpec& s) {
   return d;
 }
 
-namespace {
-
-// The info dict's keys, made once (a step builds its dict from them).
-struct InfoKeys {
-  py::str reward_forward{"reward_forward"}, reward_healthy{"reward_healthy"}, reward_ctrl{"reward_ctrl"},
-      x_position_before{"x_position_before"}, x_position{"x_position"}, x_velocity{"x_velocity"},
-      unstable{"unstable"}, elapsed_steps{"elapsed_steps"};
-};
 const InfoKeys& info_keys() {
   static const InfoKeys* keys = new InfoKeys();  // never destroyed: Python may be gone at exit
   return *keys;
 }
+
+namespace {
 
 void set_item(PyObject* dict, const py::str& key, PyObject* value) {
   if (!value || PyDict_SetItem(dict, key.ptr(), value) != 0) {

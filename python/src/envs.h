@@ -34,6 +34,15 @@ pybind11::array_t<std::uint8_t> image_array(const std::uint8_t* bottom_up, int w
 // reset's `options`: None or an empty dict (the envs have none); anything else is refused by name.
 void check_no_options(pybind11::handle options);
 
+// The keys of a step's info dict, made once: the single env's info and the vector env's (which
+// adds Gymnasium's "_key" masks beside them) use the same names.
+struct InfoKeys {
+  pybind11::str reward_forward{"reward_forward"}, reward_healthy{"reward_healthy"}, reward_ctrl{"reward_ctrl"},
+      x_position_before{"x_position_before"}, x_position{"x_position"}, x_velocity{"x_velocity"},
+      unstable{"unstable"}, elapsed_steps{"elapsed_steps"};
+};
+const InfoKeys& info_keys();
+
 // The spec as a dict of its constants (id, dimensions, limits, timestep, reference scores).
 pybind11::dict spec_dict(const env::EnvSpec& spec);
 

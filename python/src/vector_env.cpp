@@ -48,15 +48,21 @@ struct NewArray {
   bool* bools() const { return static_cast<bool*>(data); }
 };
 
-// The keys of a step's info dict, made once.
+// Gymnasium's vector info: beside each key, "_key" says which copies have a value.
+py::str mask_key(const py::str& key) {
+  std::string mask = "_";
+  mask += key.cast<std::string>();
+  return py::str(mask);
+}
+
+// The keys a vector step adds to the single env's (info_keys()), made once.
 struct VectorInfoKeys {
-  py::str reward_forward{"reward_forward"}, reward_healthy{"reward_healthy"}, reward_ctrl{"reward_ctrl"},
-      x_position_before{"x_position_before"}, x_position{"x_position"}, x_velocity{"x_velocity"},
-      unstable{"unstable"}, final_observation{"final_observation"};
-  // Gymnasium's vector info: beside each key, "_key" says which copies have a value.
-  py::str has_reward_forward{"_reward_forward"}, has_reward_healthy{"_reward_healthy"},
-      has_reward_ctrl{"_reward_ctrl"}, has_x_position_before{"_x_position_before"}, has_x_position{"_x_position"},
-      has_x_velocity{"_x_velocity"}, has_unstable{"_unstable"}, has_final_observation{"_final_observation"};
+  const InfoKeys& k = info_keys();
+  py::str final_observation{"final_observation"};
+  py::str has_reward_forward = mask_key(k.reward_forward), has_reward_healthy = mask_key(k.reward_healthy),
+          has_reward_ctrl = mask_key(k.reward_ctrl), has_x_position_before = mask_key(k.x_position_before),
+          has_x_position = mask_key(k.x_position), has_x_velocity = mask_key(k.x_velocity),
+          has_unstable = mask_key(k.unstable), has_final_observation = mask_key(final_observation);
 };
 const VectorInfoKeys& vector_info_keys() {
   static const VectorInfoKeys* keys = new VectorInfoKeys();  // never destroyed: Python may be gone at exit
@@ -179,24 +185,25 @@ class VectorEnv {
         std::copy(r.observation.begin(), r.observation.end(), obs.doubles() + i * D);
       });
     }
-    const VectorInfoKeys& k = vector_info_keys();
+    const VectorInfoKeys& v = vector_info_keys();
+    const InfoKeys& k = v.k;
     py::dict info;
     set_item(info, k.reward_forward, forward.array);
-    set_item(info, k.has_reward_forward, all_true_);
+    set_item(info, v.has_reward_forward, all_true_);
     set_item(info, k.reward_healthy, healthy.array);
-    set_item(info, k.has_reward_healthy, all_true_);
+    set_item(info, v.has_reward_healthy, all_true_);
     set_item(info, k.reward_ctrl, ctrl.array);
-    set_item(info, k.has_reward_ctrl, all_true_);
+    set_item(info, v.has_reward_ctrl, all_true_);
     set_item(info, k.x_position_before, x_before.array);
-    set_item(info, k.has_x_position_before, all_true_);
+    set_item(info, v.has_x_position_before, all_true_);
     set_item(info, k.x_position, x_after.array);
-    set_item(info, k.has_x_position, all_true_);
+    set_item(info, v.has_x_position, all_true_);
     set_item(info, k.x_velocity, forward.array);  // the forward reward term is the x velocity
-    set_item(info, k.has_x_velocity, all_true_);
+    set_item(info, v.has_x_velocity, all_true_);
     set_item(info, k.unstable, unstable.array);
-    set_item(info, k.has_unstable, all_true_);
-    set_item(info, k.final_observation, final_obs.array);
-    set_item(info, k.has_final_observation, ended.array);
+    set_item(info, v.has_unstable, all_true_);
+    set_item(info, v.final_observation, final_obs.array);
+    set_item(info, v.has_final_observation, ended.array);
     return py::make_tuple(obs.array, reward.array, terminated.array, truncated.array, std::move(info));
   }
 
