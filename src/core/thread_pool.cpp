@@ -73,12 +73,12 @@ void spin_briefly(const Done& done) {
 void ThreadPool::worker_loop(int thread_index) {
   std::size_t seen_generation = 0;
   for (;;) {
-    spin_briefly([&] { return posted_generation_.load(std::memory_order_acquire) != seen_generation; });
+    spin_briefly([&] { return generation_.load(std::memory_order_acquire) != seen_generation; });
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      wake_.wait(lock, [&] { return stopping_ || generation_ != seen_generation; });
+      wake_.wait(lock, [&] { return stopping_ || generation_.load(std::memory_order_relaxed) != seen_generation; });
       if (stopping_) return;
-      seen_generation = generation_;
+      seen_generation = generation_.load(std::memory_order_relaxed);
     }
     work_on_current_job(thread_index);
     if (busy_workers_.fetch_sub(1, std::memory_order_acq_rel) == 1) {
@@ -101,8 +101,7 @@ void ThreadPool::run(std::size_t count, TaskRef task) {
     next_task_.store(0);
     first_error_ = nullptr;
     busy_workers_.store(static_cast<int>(workers_.size()), std::memory_order_relaxed);
-    ++generation_;
-    posted_generation_.store(generation_, std::memory_order_release);
+    generation_.fetch_add(1, std::memory_order_release);
   }
   wake_.notify_all();
   work_on_current_job(0);

@@ -57,8 +57,7 @@ class ThreadPool {
   const TaskRef* job_ = nullptr;
   std::size_t job_count_ = 0;
   std::atomic<std::size_t> next_task_{0};
-  std::size_t generation_ = 0;
-  std::atomic<std::size_t> posted_generation_{0};  // generation_, readable without the lock
+  std::atomic<std::size_t> generation_{0};  // the job's number: written under the lock, spun on without it
   std::atomic<int> busy_workers_{0};
   bool stopping_ = false;
   std::exception_ptr first_error_;
