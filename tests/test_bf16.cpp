@@ -97,6 +97,29 @@ TEST(Bf16, GemmIsTheExactProductOfTheRoundedInputsWithFp32Accumulation) {
   }
 }
 
+TEST(Bf16, AGemmWithASharedBIsBitIdenticalToOneThatRoundsBItself) {
+  // The row blocks of a large batch share each layer's weights, rounded once (nn::share_b).
+  REQUIRE_BF16();
+  Rng rng(6, "bf16_shared");
+  for (const bool tb : {false, true}) {
+    const int M = 70, N = 48, K = 33, ldb = tb ? K + 5 : N + 3;
+    std::vector<float> A(static_cast<std::size_t>(M) * K), B(static_cast<std::size_t>(tb ? N : K) * ldb);
+    for (auto& x : A) x = static_cast<float>(rng.normal());
+    for (auto& x : B) x = static_cast<float>(rng.normal());
+    std::vector<float> own(static_cast<std::size_t>(M) * N), shared(own.size());
+    const nn::PrecisionScope scope(nn::Precision::bf16);
+    nn::gemm(false, tb, M, N, K, 1.0f, A.data(), K, B.data(), ldb, 0.0f, own.data(), N);
+    const nn::SharedB<float> b = nn::share_b(3, tb, K, N, B.data(), ldb);
+    // The slot's copy is made once: another GEMM in between, with its own B, does not touch it.
+    std::vector<float> other(own.size());
+    nn::gemm(false, false, M, N, K, 1.0f, A.data(), K, A.data(), N, 0.0f, other.data(), N);
+    nn::gemm(false, M, N, K, 1.0f, A.data(), K, b, 0.0f, shared.data(), N);
+    for (std::size_t i = 0; i < own.size(); ++i) ASSERT_EQ(bits(own[i]), bits(shared[i])) << "tb " << tb << " at " << i;
+    // A shared B of another shape is refused, not misread.
+    EXPECT_THROW(nn::gemm(false, M, N + 1, K, 1.0f, A.data(), K, b, 0.0f, shared.data(), N + 1), Error);
+  }
+}
+
 // Relative L2 distance of two gradient vectors.
 double relative_error(const std::vector<float>& a, const std::vector<float>& b) {
   double diff = 0, norm = 0;

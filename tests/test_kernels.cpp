@@ -62,6 +62,46 @@ TEST(Mlp, ForwardMatchesPlainLoops) {
     EXPECT_NEAR(out[b], reference_forward(s, p, std::vector<double>(x.begin() + b * 5, x.begin() + b * 5 + 5)), 1e-13);
 }
 
+TEST(Mlp, ALargeBatchInRowBlocksGivesEachRowsForwardAndTheSumOfEachRowsGradient) {
+  // A batch of more than one row block (256 rows, nn/mlp.cpp), with a partial last block, and
+  // both output kinds: one column (a GEMV) and several (a GEMM seeded per column).
+  for (const int out : {1, 3}) {
+    nn::MlpShape s({5, 8, 7, out});
+    Rng rng(4, "blocks");
+    std::vector<double> p(s.num_params);
+    for (auto& v : p) v = rng.uniform(-0.7, 0.7);
+    const int B = 600;
+    std::vector<double> x(B * 5), y(B * out), seed(B * out);
+    for (auto& v : x) v = rng.uniform(-1, 1);
+    for (auto& v : seed) v = rng.uniform(-1, 1);
+    nn::LayerBuffers<double> hidden(s, B), delta(s, B);
+    nn::mlp_forward(s, p.data(), B, x.data(), 5, hidden.layers(), y.data());
+    std::vector<double> grads(s.num_params, 0.0), summed(s.num_params, 0.0);
+    nn::mlp_backward(s, p.data(), B, x.data(), 5, hidden.layers(), seed.data(), delta.layers(), grads.data());
+    nn::LayerBuffers<double> row_hidden(s, 1), row_delta(s, 1);
+    for (int b = 0; b < B; ++b) {
+      std::vector<double> row_out(out);
+      nn::mlp_forward(s, p.data(), 1, x.data() + b * 5, 5, row_hidden.layers(), row_out.data());
+      if (out == 1) {
+        ASSERT_NEAR(y[b], reference_forward(s, p, std::vector<double>(x.begin() + b * 5, x.begin() + b * 5 + 5)), 1e-13);
+      }
+      for (int j = 0; j < out; ++j) ASSERT_EQ(y[b * out + j], row_out[j]) << "row " << b;
+      nn::mlp_backward(s, p.data(), 1, x.data() + b * 5, 5, row_hidden.layers(), seed.data() + b * out,
+                       row_delta.layers(), summed.data());
+      for (int l = 0; l < s.num_hidden(); ++l)
+        for (int k = 0; k < s.width(l); ++k)
+          ASSERT_EQ(delta.layer(l)[b * s.width(l) + k], row_delta.layer(l)[k]) << "row " << b << " layer " << l;
+    }
+    for (std::size_t i = 0; i < grads.size(); ++i) EXPECT_NEAR(grads[i], summed[i], 1e-11) << "out " << out << " param " << i;
+    // mlp_backward is mlp_backward_deltas then mlp_weight_gradients.
+    std::vector<double> two_step(s.num_params, 0.0);
+    nn::LayerBuffers<double> delta2(s, B);
+    nn::mlp_backward_deltas(s, p.data(), B, hidden.layers(), seed.data(), delta2.layers());
+    nn::mlp_weight_gradients(s, B, x.data(), 5, hidden.layers(), delta2.layers(), seed.data(), two_step.data());
+    for (std::size_t i = 0; i < grads.size(); ++i) EXPECT_NEAR(grads[i], two_step[i], 1e-11);
+  }
+}
+
 TEST(Mlp, TangentIsTheDirectionalDerivativeAlongTheActionColumns) {
   // φ = w_oᵀ ḣ_L from a tangent [0; r] equals r · ∂Q/∂a and the finite difference of Q
   // along [0; r]: the identity EDAC's exact double backward rests on.

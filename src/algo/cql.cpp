@@ -204,9 +204,8 @@ void Cql::critic_member(int k, int) {
 
   float* grads = critic_grads_.data() + static_cast<std::size_t>(k) * critics_.member_size();
   std::fill(grads, grads + critics_.member_size(), 0.0f);
-  nn::mlp_backward_deltas(shape, params, rows_, all_hidden_[k].layers(), seed, all_delta_[k].layers());
-  nn::mlp_weight_gradients(shape, rows_, x_all_.data(), in_, all_hidden_[k].layers(), all_delta_[k].layers(),
-                           static_cast<const float*>(seed), grads);
+  nn::mlp_backward(shape, params, rows_, x_all_.data(), in_, all_hidden_[k].layers(), seed, all_delta_[k].layers(),
+                   grads);
 
   // The actor loss's ∂(−w_kb Q_k(s_b, ã_b)/B)/∂ã_b through this critic.
   float* policy_seed = policy_seed_.data() + static_cast<std::size_t>(k) * B_;

@@ -5,6 +5,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <cstring>
 #include <string>
@@ -112,16 +113,32 @@ class Bf16Context {
 
   void gemm(bool ta, bool tb, int M, int N, int K, float alpha, const float* A, int lda, const float* B, int ldb,
             float beta, float* C, int ldc) {
+    const std::size_t b_size = static_cast<std::size_t>(K) * N;
+    if (b_.size() < b_size) b_.resize(b_size);  // a PrecisionScope's bounds sized these already
+    if (tb) pack_bf16(N, K, B, ldb, b_.data()); else pack_bf16(K, N, B, ldb, b_.data());
+    multiply(ta, tb, M, N, K, alpha, A, lda, b_.data(), beta, C, ldc);
+  }
+
+  // The rounded copy of B made once for the GEMMs that share it.
+  const std::uint16_t* share(int slot, bool tb, int K, int N, const float* B, int ldb) {
+    AlignedVector<std::uint16_t>& packed = shared_[static_cast<std::size_t>(slot)];
+    const std::size_t size = static_cast<std::size_t>(K) * N;
+    if (packed.size() < size) packed.resize(size);
+    if (tb) pack_bf16(N, K, B, ldb, packed.data()); else pack_bf16(K, N, B, ldb, packed.data());
+    return packed.data();
+  }
+
+  // C = alpha·op(A)·op(B) + beta·C with B already rounded into a dense copy of its storage.
+  void multiply(bool ta, bool tb, int M, int N, int K, float alpha, const float* A, int lda, const std::uint16_t* B16,
+                float beta, float* C, int ldc) {
     // A row count that changes from update to update (the rows where a member is the minimum)
     // is padded to a multiple of 32 with zero rows, so that a few primitives serve every count
     // instead of one being made for each new count.
     const int Mp = ta || M % 32 == 0 ? M : (M + 31) / 32 * 32;
-    const std::size_t a_size = static_cast<std::size_t>(Mp) * K, b_size = static_cast<std::size_t>(K) * N;
-    if (a_.size() < a_size) a_.resize(a_size);  // a PrecisionScope's bounds sized these already
-    if (b_.size() < b_size) b_.resize(b_size);
+    const std::size_t a_size = static_cast<std::size_t>(Mp) * K;
+    if (a_.size() < a_size) a_.resize(a_size);
     if (ta) pack_bf16(K, M, A, lda, a_.data()); else pack_bf16(M, K, A, lda, a_.data());
     if (Mp > M) std::fill(a_.begin() + static_cast<std::ptrdiff_t>(M) * K, a_.begin() + static_cast<std::ptrdiff_t>(a_size), 0);
-    if (tb) pack_bf16(N, K, B, ldb, b_.data()); else pack_bf16(K, N, B, ldb, b_.data());
     float* out = C;
     int ld_out = ldc;
     if (Mp > M) {
@@ -135,7 +152,7 @@ class Bf16Context {
     {
       const LibraryCall call;
       check(dnnl_memory_set_data_handle(m.a, a_.data()), "set_data_handle");
-      check(dnnl_memory_set_data_handle(m.b, b_.data()), "set_data_handle");
+      check(dnnl_memory_set_data_handle(m.b, const_cast<std::uint16_t*>(B16)), "set_data_handle");
       check(dnnl_memory_set_data_handle(m.c, out), "set_data_handle");
       if (m.scratch) check(dnnl_memory_set_data_handle(m.scratch, scratch_.data()), "set_data_handle");
       const dnnl_exec_arg_t args[4] = {
@@ -151,6 +168,9 @@ class Bf16Context {
     if (a_.size() < n) a_.resize(n);
     if (b_.size() < n) b_.resize(n);
     if (c_.size() < n) c_.resize(n);
+    const std::size_t square = static_cast<std::size_t>(bounds.width) * bounds.width;
+    for (AlignedVector<std::uint16_t>& packed : shared_)
+      if (packed.size() < square) packed.resize(square);
   }
 
   // The implementation oneDNN picks for a bf16 GEMM of this size ("brg:avx512_core_amx_bf16", ...).
@@ -220,6 +240,7 @@ class Bf16Context {
   std::vector<Bf16Matmul> matmuls_;
   AlignedVector<std::uint16_t> a_, b_;
   AlignedVector<float> c_;  // the padded rows' output
+  std::array<AlignedVector<std::uint16_t>, kSharedSlots> shared_;
   AlignedVector<unsigned char> scratch_;
 };
 
@@ -277,6 +298,32 @@ void gemm(bool trans_a, bool trans_b, int M, int N, int K, float alpha, const fl
   if (status != dnnl_success)
     throw Error("oneDNN sgemm failed (status " + std::to_string(static_cast<int>(status)) + ") for M=" +
                 std::to_string(M) + " N=" + std::to_string(N) + " K=" + std::to_string(K));
+}
+
+SharedB<float> share_b(int slot, bool trans_b, int K, int N, const float* B, int ldb) {
+  require(slot >= 0 && slot < kSharedSlots, "share_b: slot out of range");
+  SharedB<float> shared{trans_b, K, N, B, ldb, nullptr};
+  if (thread_precision == Precision::bf16 && K > 0 && N > 0) shared.bf16 = bf16_context().share(slot, trans_b, K, N, B, ldb);
+  return shared;
+}
+
+SharedB<double> share_b(int, bool trans_b, int K, int N, const double* B, int ldb) { return {trans_b, K, N, B, ldb, nullptr}; }
+
+void gemm(bool trans_a, int M, int N, int K, float alpha, const float* A, int lda, const SharedB<float>& B, float beta,
+          float* C, int ldc) {
+  if (M == 0 || N == 0) return;
+  if (thread_precision == Precision::bf16 && K > 0) {
+    // Shared before this thread entered bf16 (or for other shapes): the caller's mistake.
+    require(B.bf16 && B.K == K && B.N == N, "gemm: a shared B operand used with another shape or precision");
+    bf16_context().multiply(trans_a, B.trans, M, N, K, alpha, A, lda, B.bf16, beta, C, ldc);
+    return;
+  }
+  gemm(trans_a, B.trans, M, N, K, alpha, A, lda, B.data, B.ld, beta, C, ldc);
+}
+
+void gemm(bool trans_a, int M, int N, int K, double alpha, const double* A, int lda, const SharedB<double>& B,
+          double beta, double* C, int ldc) {
+  gemm(trans_a, B.trans, M, N, K, alpha, A, lda, B.data, B.ld, beta, C, ldc);
 }
 
 void gemm(bool trans_a, bool trans_b, int M, int N, int K, double alpha, const double* A, int lda,

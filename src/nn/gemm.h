@@ -6,6 +6,7 @@
 // chosen by oneDNN at run time). Chosen by measurement (docs/performance.md#gemm-provider).
 // double is a plain loop, used by the gradient checks in tests; it ignores the precision.
 #pragma once
+#include <cstdint>
 #include <string>
 
 namespace edac::nn {
@@ -14,6 +15,26 @@ void gemm(bool trans_a, bool trans_b, int M, int N, int K, float alpha, const fl
           const float* B, int ldb, float beta, float* C, int ldc);
 void gemm(bool trans_a, bool trans_b, int M, int N, int K, double alpha, const double* A, int lda,
           const double* B, int ldb, double beta, double* C, int ldc);
+
+// The B operand of a run of GEMMs that share it: a layer's weights, multiplied with one row
+// block of a large batch after another (nn/mlp.cpp). In bf16 precision it is rounded once,
+// into this thread's buffer `slot` (0 .. kSharedSlots-1), instead of by every GEMM; in fp32 it
+// is the matrix itself. It stays valid while B is unchanged and the slot is not shared again.
+constexpr int kSharedSlots = 8;
+template <class T>
+struct SharedB {
+  bool trans = false;  // op(B) = Bᵀ, B stored N×K
+  int K = 0, N = 0;
+  const T* data = nullptr;
+  int ld = 0;
+  const std::uint16_t* bf16 = nullptr;  // the dense rounded copy, as stored (bf16 precision only)
+};
+SharedB<float> share_b(int slot, bool trans_b, int K, int N, const float* B, int ldb);
+SharedB<double> share_b(int slot, bool trans_b, int K, int N, const double* B, int ldb);
+void gemm(bool trans_a, int M, int N, int K, float alpha, const float* A, int lda, const SharedB<float>& B, float beta,
+          float* C, int ldc);
+void gemm(bool trans_a, int M, int N, int K, double alpha, const double* A, int lda, const SharedB<double>& B,
+          double beta, double* C, int ldc);
 
 // Call once on every thread that runs kernels: oneDNN's GEMM runs on the calling thread only,
 // because edac parallelises over ensemble members itself.

@@ -68,6 +68,13 @@ template <class T>
 void mlp_backward_deltas(const MlpShape& shape, const T* params, int B, const T* const* hidden, const T* seed,
                          T* const* delta);
 
+// mlp_backward_deltas, then mlp_weight_gradients with the same seed (accumulated into grads),
+// in row blocks: each block's weight-gradient share is taken while its deltas are in cache.
+// For a batch of more than one block the gradient's sums run in another order.
+template <class T>
+void mlp_backward(const MlpShape& shape, const T* params, int B, const T* x, int ldx, const T* const* hidden,
+                  const T* seed, T* const* delta, T* grads);
+
 // Gradient with respect to input columns [col, col + count): dx = delta[0] · W_0[col:col+count, :]ᵀ.
 template <class T>
 void mlp_input_gradient(const MlpShape& shape, const T* params, int B, const T* delta0, int col, int count, T* dx,
