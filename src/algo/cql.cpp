@@ -41,7 +41,10 @@ Cql::Cql(const CqlConfig& config, ThreadPool& pool)
       A_(config.act_dim),
       n_(config.cql_n_actions),
       in_(config.obs_dim + config.act_dim),
-      rows_(config.batch_size * (1 + 3 * config.cql_n_actions)),
+      per_state_(1 + 3 * config.cql_n_actions),
+      rows_(config.batch_size * per_state_),
+      // Whole states per block, about 256 rows (nn/mlp.cpp's row block).
+      states_per_block_(std::max(1, 256 / per_state_)),
       target_entropy_(config.target_entropy.value_or(-static_cast<double>(config.act_dim))),
       actor_(config.obs_dim, config.act_dim, config.actor_hidden, static_cast<float>(config.max_action)),
       critics_(2, config.obs_dim, config.act_dim, config.critic_hidden),
@@ -49,7 +52,8 @@ Cql::Cql(const CqlConfig& config, ThreadPool& pool)
   int width = std::max(in_, 2 * A_);
   for (int h : config.critic_hidden) width = std::max(width, h);
   for (int h : config.actor_hidden) width = std::max(width, h);
-  gemm_bounds_ = {rows_, width};
+  block_rows_ = std::min(states_per_block_, B_) * per_state_;
+  gemm_bounds_ = {std::max(block_rows_, B_), width};
   Rng init_rng(config.seed, "init");
   nn::init_actor_official(actor_, init_rng);
   if (config.orthogonal_init)
@@ -82,13 +86,15 @@ Cql::Cql(const CqlConfig& config, ThreadPool& pool)
   y_.assign(B_, 0);
   q_all_.assign(2 * static_cast<std::size_t>(rows_), 0);
   seed_all_.assign(2 * static_cast<std::size_t>(rows_), 0);
+  q_data_.assign(2 * static_cast<std::size_t>(B_), 0);
   q_policy_.assign(2 * static_cast<std::size_t>(B_), 0);
   q_next_.assign(2 * static_cast<std::size_t>(B_), 0);
   policy_weight_.assign(2 * static_cast<std::size_t>(B_), 0);
   policy_action_grad_.assign(2 * BA, 0);
   for (int k = 0; k < 2; ++k) {
-    all_hidden_.emplace_back(critics_.shape, rows_);
-    all_delta_.emplace_back(critics_.shape, rows_);
+    // One block of states (and the B rows of the target forward, which uses them too).
+    all_hidden_.emplace_back(critics_.shape, std::max(block_rows_, B_));
+    all_delta_.emplace_back(critics_.shape, block_rows_);
     policy_hidden_.emplace_back(critics_.shape, B_);
     policy_delta_.emplace_back(critics_.shape, B_);
   }
@@ -119,8 +125,10 @@ void Cql::draw_noise() {
   for (auto& e : eps_next_n_) e = static_cast<float>(noise_rng_.normal());
 }
 
-// Rows of x_all: [s_b, a_b] for b < B, then for each of the three sample groups g (uniform,
-// policy at s', policy at s) the rows B + g·nB + b·n + j = [s_b, action_gbj].
+// Rows of x_all, state by state: row b(1 + 3n) is [s_b, a_b], then for each of the three sample
+// groups g (uniform, policy at s', policy at s) row b(1 + 3n) + 1 + g·n + j is [s_b, action_gbj].
+// A state's rows are contiguous, so a block of states goes through its critic's forward, its
+// penalty and its backward in one pass, in cache (docs/performance.md#row-blocks).
 void Cql::build_inputs(const Batch<float>& batch) {
   const int O = config_.obs_dim;
   const float* s = batch.observations.data();
@@ -130,7 +138,8 @@ void Cql::build_inputs(const Batch<float>& batch) {
   };
   for (int b = 0; b < B_; ++b) {
     const float* obs = s + static_cast<std::size_t>(b) * O;
-    put(&x_all_[static_cast<std::size_t>(b) * in_], obs, &batch.actions[static_cast<std::size_t>(b) * A_]);
+    const std::size_t first = static_cast<std::size_t>(b) * per_state_;
+    put(&x_all_[first * in_], obs, &batch.actions[static_cast<std::size_t>(b) * A_]);
     put(&x_policy_[static_cast<std::size_t>(b) * in_], obs, &policy_action_[static_cast<std::size_t>(b) * A_]);
     put(&x_next_[static_cast<std::size_t>(b) * in_], &batch.next_observations[static_cast<std::size_t>(b) * O],
         &next_action_[static_cast<std::size_t>(b) * A_]);
@@ -139,19 +148,21 @@ void Cql::build_inputs(const Batch<float>& batch) {
     for (int g = 0; g < 3; ++g)
       for (int j = 0; j < n_; ++j) {
         const std::size_t sample = static_cast<std::size_t>(b) * n_ + j;
-        const std::size_t row = static_cast<std::size_t>(B_) + static_cast<std::size_t>(g) * n_ * B_ + sample;
+        const std::size_t row = first + 1 + static_cast<std::size_t>(g) * n_ + j;
         put(&x_all_[row * in_], obs, groups[g] + sample * A_);
       }
   }
 }
 
-// Critic k: forward on every row, the TD and conservative seeds, backward into its gradient.
+// Critic k, one block of states at a time: its forward on the block's rows, the TD and
+// conservative seeds of those states, and the backward into its gradient.
 void Cql::critic_member(int k, int) {
   const nn::MlpShape& shape = critics_.shape;
   const float* params = critics_.member(k);
   float* q = q_all_.data() + static_cast<std::size_t>(k) * rows_;
   float* seed = seed_all_.data() + static_cast<std::size_t>(k) * rows_;
-  nn::mlp_forward(shape, params, rows_, x_all_.data(), in_, all_hidden_[k].layers(), q);
+  float* grads = critic_grads_.data() + static_cast<std::size_t>(k) * critics_.member_size();
+  std::fill(grads, grads + critics_.member_size(), 0.0f);
 
   const double inv_B = 1.0 / B_, w = config_.cql_alpha, temp = config_.cql_temp;
   const double log_uniform_density = A_ * std::log(0.5);
@@ -160,52 +171,53 @@ void Cql::critic_member(int k, int) {
   std::vector<double>& c = lse_terms_[k];
   std::vector<double>& weight = lse_weights_[k];
   double td = 0, cql = 0, ood_sum = 0;
-  for (int b = 0; b < B_; ++b) {
-    // TD: ∂/∂Q of mean_b (Q − y)² is 2(Q − y)/B.
-    const double diff = q[b] - y_[b];
-    td += diff * diff;
-    double seed_data = 2.0 * diff * inv_B;
-    // c_j: the logsumexp's terms (CORL's cql_cat_q).
-    for (int g = 0; g < 3; ++g)
-      for (int j = 0; j < n_; ++j) {
-        const std::size_t sample = static_cast<std::size_t>(b) * n_ + j;
-        const double qs = q[B_ + static_cast<std::size_t>(g) * n_ * B_ + sample];
-        double correction = 0;
-        if (config_.cql_importance_sample)
-          correction = g == 0 ? log_uniform_density : sample_log_prob_[(g == 1 ? static_cast<std::size_t>(n_) * B_ : 0) + sample];
-        c[g * n_ + j] = qs - correction;
-      }
-    if (!config_.cql_importance_sample) c[count - 1] = q[b];
-    double top = -INFINITY;
-    for (int j = 0; j < count; ++j) top = std::max(top, c[j] / temp);
-    double total = 0;
-    for (int j = 0; j < count; ++j) total += (weight[j] = std::exp(c[j] / temp - top));
-    const double ood = temp * (top + std::log(total));
-    ood_sum += ood;
-    // Penalty w · clamp(ood − Q(s, a)); where the clamp holds, no gradient.
-    const double gap = ood - q[b];
-    const double clamped = std::clamp(gap, config_.cql_clip_diff_min, config_.cql_clip_diff_max);
-    cql += clamped;
-    const bool active = gap > config_.cql_clip_diff_min && gap < config_.cql_clip_diff_max;
-    const double scale = active ? w * inv_B : 0.0;
-    // ∂ood/∂c_j = softmax_j(c / τ).
-    for (int g = 0; g < 3; ++g)
-      for (int j = 0; j < n_; ++j) {
-        const std::size_t sample = static_cast<std::size_t>(b) * n_ + j;
-        seed[B_ + static_cast<std::size_t>(g) * n_ * B_ + sample] = static_cast<float>(scale * weight[g * n_ + j] / total);
-      }
-    seed_data -= scale;
-    if (!config_.cql_importance_sample) seed_data += scale * weight[count - 1] / total;
-    seed[b] = static_cast<float>(seed_data);
+  for (int b0 = 0; b0 < B_; b0 += states_per_block_) {
+    const int states = std::min(states_per_block_, B_ - b0);
+    const std::size_t r0 = static_cast<std::size_t>(b0) * per_state_;
+    const int rows = states * per_state_;
+    const float* x = x_all_.data() + r0 * in_;
+    nn::mlp_forward(shape, params, rows, x, in_, all_hidden_[k].layers(), q + r0);
+    for (int b = b0; b < b0 + states; ++b) {
+      const float* qb = q + static_cast<std::size_t>(b) * per_state_;  // Q(s, a), then the samples
+      float* seed_b = seed + static_cast<std::size_t>(b) * per_state_;
+      q_data_[static_cast<std::size_t>(k) * B_ + b] = qb[0];
+      // TD: ∂/∂Q of mean_b (Q − y)² is 2(Q − y)/B.
+      const double diff = qb[0] - y_[b];
+      td += diff * diff;
+      double seed_data = 2.0 * diff * inv_B;
+      // c_j: the logsumexp's terms (CORL's cql_cat_q).
+      for (int g = 0; g < 3; ++g)
+        for (int j = 0; j < n_; ++j) {
+          const std::size_t sample = static_cast<std::size_t>(b) * n_ + j;
+          double correction = 0;
+          if (config_.cql_importance_sample)
+            correction = g == 0 ? log_uniform_density : sample_log_prob_[(g == 1 ? static_cast<std::size_t>(n_) * B_ : 0) + sample];
+          c[g * n_ + j] = qb[1 + g * n_ + j] - correction;
+        }
+      if (!config_.cql_importance_sample) c[count - 1] = qb[0];
+      double top = -INFINITY;
+      for (int j = 0; j < count; ++j) top = std::max(top, c[j] / temp);
+      double total = 0;
+      for (int j = 0; j < count; ++j) total += (weight[j] = std::exp(c[j] / temp - top));
+      const double ood = temp * (top + std::log(total));
+      ood_sum += ood;
+      // Penalty w · clamp(ood − Q(s, a)); where the clamp holds, no gradient.
+      const double gap = ood - qb[0];
+      const double clamped = std::clamp(gap, config_.cql_clip_diff_min, config_.cql_clip_diff_max);
+      cql += clamped;
+      const bool active = gap > config_.cql_clip_diff_min && gap < config_.cql_clip_diff_max;
+      const double scale = active ? w * inv_B : 0.0;
+      // ∂ood/∂c_j = softmax_j(c / τ).
+      for (int j = 0; j < 3 * n_; ++j) seed_b[1 + j] = static_cast<float>(scale * weight[j] / total);
+      seed_data -= scale;
+      if (!config_.cql_importance_sample) seed_data += scale * weight[count - 1] / total;
+      seed_b[0] = static_cast<float>(seed_data);
+    }
+    nn::mlp_backward(shape, params, rows, x, in_, all_hidden_[k].layers(), seed + r0, all_delta_[k].layers(), grads);
   }
   member_td_[k] = td * inv_B;
   member_cql_[k] = w * cql * inv_B;
   member_ood_[k] = ood_sum * inv_B;
-
-  float* grads = critic_grads_.data() + static_cast<std::size_t>(k) * critics_.member_size();
-  std::fill(grads, grads + critics_.member_size(), 0.0f);
-  nn::mlp_backward(shape, params, rows_, x_all_.data(), in_, all_hidden_[k].layers(), seed, all_delta_[k].layers(),
-                   grads);
 
   // The actor loss's ∂(−w_kb Q_k(s_b, ã_b)/B)/∂ã_b through this critic.
   float* policy_seed = policy_seed_.data() + static_cast<std::size_t>(k) * B_;
@@ -274,7 +286,7 @@ UpdateMetrics Cql::update(const Batch<float>& batch) {
                      actor_grads_.data());
 
   // Q statistics at the dataset actions.
-  const EnsembleQStats q = ensemble_q_stats(q_all_.data(), 2, static_cast<std::size_t>(rows_), B_);
+  const EnsembleQStats q = ensemble_q_stats(q_data_.data(), 2, static_cast<std::size_t>(B_), B_);
   const double td_loss = member_td_[0] + member_td_[1], cql_loss = member_cql_[0] + member_cql_[1];
   const long long step = step_ + 1;
   if (!std::isfinite(td_loss) || !std::isfinite(cql_loss)) throw NonFiniteError(step, "cql critic loss");

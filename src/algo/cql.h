@@ -78,8 +78,12 @@ class Cql final : public Learner {
 
   CqlConfig config_;
   ThreadPool& pool_;
-  int B_, A_, n_, in_, rows_;  // rows_ = B (dataset) + 3nB (samples)
-  nn::GemmBounds gemm_bounds_;  // the largest GEMM operands of an update (rows_ rows)
+  int B_, A_, n_, in_;
+  int per_state_;         // 1 + 3n rows per state: its dataset action and its samples
+  int rows_;              // B · per_state_
+  int states_per_block_;  // the states a critic's pass takes at once
+  int block_rows_ = 0;    // their rows
+  nn::GemmBounds gemm_bounds_;  // the largest GEMM operands of an update
   double target_entropy_;
 
   nn::TanhGaussianActor<float> actor_;
@@ -94,11 +98,12 @@ class Cql final : public Learner {
   nn::ActorWorkspace<float> ws_policy_, ws_next_;
   AlignedVector<float> policy_action_, log_prob_policy_, next_action_, log_prob_next_;
   AlignedVector<float> sample_action_, sample_log_prob_;  // 2nB: n at s, then n at s'
-  AlignedVector<float> x_all_;      // rows_ × in: [s, a], [s, u_j], [s, a'_j], [s, ã_j]
+  AlignedVector<float> x_all_;      // rows_ × in: per state [s, a], [s, u_j], [s, a'_j], [s, ã_j]
   AlignedVector<float> x_policy_;   // B × in: [s, ã]
   AlignedVector<float> x_next_;     // B × in: [s', a']
   AlignedVector<float> y_;
-  AlignedVector<float> q_all_, seed_all_;  // 2 × rows_
+  AlignedVector<float> q_all_, seed_all_;  // 2 × rows_, state by state (build_inputs)
+  AlignedVector<float> q_data_;            // 2 × B: Q_k(s, a) at the dataset actions
   AlignedVector<float> q_policy_, q_next_;  // 2 × B
   AlignedVector<float> policy_weight_, policy_action_grad_;  // 2 × B, 2 × B × A
   std::vector<nn::LayerBuffers<float>> all_hidden_, all_delta_, policy_hidden_, policy_delta_;
