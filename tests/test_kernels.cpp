@@ -102,6 +102,34 @@ TEST(Mlp, ALargeBatchInRowBlocksGivesEachRowsForwardAndTheSumOfEachRowsGradient)
   }
 }
 
+TEST(Critic, ALargeBatchsTdAndDiversityGradientIsTheSumOfEachRowsInRowBlocks) {
+  // EDAC's member gradient (TD seed e and diversity direction r, nn/critic_ensemble.cpp) takes
+  // a batch of more than one row block a block at a time.
+  nn::CriticEnsemble<double> critics(1, 4, 2, {8, 7});
+  Rng rng(9, "critic_blocks");
+  for (auto& v : critics.params) v = rng.uniform(-0.6, 0.6);
+  const nn::MlpShape& s = critics.shape;
+  const int B = 600, in = 6, A = 2;
+  std::vector<double> x(B * in), e(B), r(B * A), q(B);
+  for (auto& v : x) v = rng.uniform(-1, 1);
+  for (auto& v : e) v = rng.uniform(-1, 1);
+  for (auto& v : r) v = rng.uniform(-1, 1);
+  auto member_gradient = [&](int first, int rows, std::vector<double>& grads) {
+    nn::LayerBuffers<double> hidden(s, rows), delta(s, rows), tangent(s, rows);
+    std::vector<double> left(static_cast<std::size_t>(rows) * in), out(rows);
+    const double* xs = x.data() + first * in;
+    nn::mlp_forward(s, critics.member(0), rows, xs, in, hidden.layers(), out.data());
+    nn::mlp_backward_deltas(s, critics.member(0), rows, hidden.layers(), static_cast<const double*>(nullptr),
+                            delta.layers());
+    nn::critic_member_gradients(critics, critics.member(0), rows, xs, e.data() + first, 0.7, r.data() + first * A,
+                                hidden.layers(), delta.layers(), tangent.layers(), left.data(), grads.data());
+  };
+  std::vector<double> blocked(s.num_params, 0.0), summed(s.num_params, 0.0);
+  member_gradient(0, B, blocked);
+  for (int b = 0; b < B; ++b) member_gradient(b, 1, summed);
+  for (std::size_t i = 0; i < blocked.size(); ++i) EXPECT_NEAR(blocked[i], summed[i], 1e-11) << "param " << i;
+}
+
 TEST(Mlp, TangentIsTheDirectionalDerivativeAlongTheActionColumns) {
   // φ = w_oᵀ ḣ_L from a tangent [0; r] equals r · ∂Q/∂a and the finite difference of Q
   // along [0; r]: the identity EDAC's exact double backward rests on.

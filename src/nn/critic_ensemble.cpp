@@ -143,37 +143,46 @@ void critic_member_gradients(const CriticEnsemble<T>& critics, const T* member_p
   const int L = s.num_hidden();
   const int obs = critics.obs_dim, A = critics.act_dim, in = s.in();
   const bool diversity = eta != T(0);
-  if (diversity) mlp_tangent_forward(s, member_params, B, r, A, obs, A, hidden, tangent);
+  // A row block at a time: its tangents, then its share of every layer's gradient, while they
+  // are in cache (docs/performance.md#row-blocks).
+  for (int r0 = 0; r0 < B; r0 += kMlpRowBlock) {
+    const int rows = std::min(kMlpRowBlock, B - r0);
+    const std::size_t first = static_cast<std::size_t>(r0);
+    if (diversity) mlp_tangent_forward_rows(s, member_params, r0, rows, r, A, obs, A, hidden, tangent);
 
-  // Layer 0: left = diag(e)·x + eta·[0; r].
-  for (int b = 0; b < B; ++b) {
-    const T* xb = x + static_cast<std::size_t>(b) * in;
-    T* lb = left_scratch + static_cast<std::size_t>(b) * in;
-    for (int k = 0; k < in; ++k) lb[k] = e[b] * xb[k];
-    if (diversity)
-      for (int k = 0; k < A; ++k) lb[obs + k] += eta * r[static_cast<std::size_t>(b) * A + k];
-  }
-  dense_weight_gradient(B, in, s.width(0), left_scratch, in, delta[0], e, grads + s.weight_offset[0],
-                        grads + s.bias_offset[0]);
-
-  // Layers 1..L: left = diag(e)·H_{l−1} + eta·Ḣ_{l−1}, written over the tangent buffer
-  // (all tangents are already computed, so each is read before it is overwritten).
-  for (int l = 1; l <= L; ++l) {
-    const int w = s.width(l - 1);
-    const T* h = hidden[l - 1];
-    T* left = tangent[l - 1];
-    for (int b = 0; b < B; ++b) {
-      const T eb = e[b];
-      const std::size_t row = static_cast<std::size_t>(b) * w;
-      if (diversity) {
-        for (int k = 0; k < w; ++k) left[row + k] = eb * h[row + k] + eta * left[row + k];
-      } else {
-        for (int k = 0; k < w; ++k) left[row + k] = eb * h[row + k];
-      }
+    // Layer 0: left = diag(e)·x + eta·[0; r].
+    T* left0 = left_scratch + first * in;
+    for (int b = 0; b < rows; ++b) {
+      const std::size_t row = first + b;
+      const T* xb = x + row * in;
+      T* lb = left0 + static_cast<std::size_t>(b) * in;
+      for (int k = 0; k < in; ++k) lb[k] = e[row] * xb[k];
+      if (diversity)
+        for (int k = 0; k < A; ++k) lb[obs + k] += eta * r[row * A + k];
     }
-    // The output layer's seed-1 delta is 1 for every row (delta == nullptr).
-    const T* d = l == L ? nullptr : delta[l];
-    dense_weight_gradient(B, w, s.sizes[l + 1], left, w, d, e, grads + s.weight_offset[l], grads + s.bias_offset[l]);
+    dense_weight_gradient(rows, in, s.width(0), left0, in, delta[0] + first * s.width(0), e + first,
+                          grads + s.weight_offset[0], grads + s.bias_offset[0]);
+
+    // Layers 1..L: left = diag(e)·H_{l−1} + eta·Ḣ_{l−1}, written over the tangent buffer
+    // (the block's tangents are all computed, so each is read before it is overwritten).
+    for (int l = 1; l <= L; ++l) {
+      const int w = s.width(l - 1);
+      const T* h = hidden[l - 1] + first * w;
+      T* left = tangent[l - 1] + first * w;
+      for (int b = 0; b < rows; ++b) {
+        const T eb = e[first + b];
+        const std::size_t row = static_cast<std::size_t>(b) * w;
+        if (diversity) {
+          for (int k = 0; k < w; ++k) left[row + k] = eb * h[row + k] + eta * left[row + k];
+        } else {
+          for (int k = 0; k < w; ++k) left[row + k] = eb * h[row + k];
+        }
+      }
+      // The output layer's seed-1 delta is 1 for every row (delta == nullptr).
+      const int out = s.sizes[l + 1];
+      const T* d = l == L ? nullptr : delta[l] + first * out;
+      dense_weight_gradient(rows, w, out, left, w, d, e + first, grads + s.weight_offset[l], grads + s.bias_offset[l]);
+    }
   }
 }
 

@@ -51,7 +51,7 @@ namespace {
 // activations and deltas of every layer stay in the core's L2 cache between the passes that
 // write and read them, instead of every pass streaming the whole batch through memory
 // (docs/performance.md#row-blocks). A batch of at most this many rows is one block.
-constexpr int kRowBlock = 256;
+constexpr int kRowBlock = kMlpRowBlock;
 
 // Bias and ReLU (or bias alone) over a freshly computed B × out block.
 template <class T>
@@ -248,19 +248,28 @@ void mlp_input_gradient(const MlpShape& shape, const T* params, int B, const T* 
 }
 
 template <class T>
-void mlp_tangent_forward(const MlpShape& shape, const T* params, int B, const T* dx, int lddx, int col, int count,
-                         const T* const* hidden, T* const* tangent) {
+void mlp_tangent_forward_rows(const MlpShape& shape, const T* params, int r0, int rows, const T* dx, int lddx, int col,
+                              int count, const T* const* hidden, T* const* tangent) {
   const int L = shape.num_hidden();
+  const std::size_t first = static_cast<std::size_t>(r0);
   const int w0 = shape.width(0);
   const T* W_cols = params + shape.weight_offset[0] + static_cast<std::size_t>(col) * w0;
-  gemm(false, false, B, w0, count, T(1), dx, lddx, W_cols, w0, T(0), tangent[0], w0);
-  apply_mask(static_cast<std::size_t>(B) * w0, hidden[0], tangent[0]);
+  T* t0 = tangent[0] + first * w0;
+  gemm(false, false, rows, w0, count, T(1), dx + first * lddx, lddx, W_cols, w0, T(0), t0, w0);
+  apply_mask(static_cast<std::size_t>(rows) * w0, hidden[0] + first * w0, t0);
   for (int l = 1; l < L; ++l) {
     const int w_in = shape.width(l - 1), w = shape.width(l);
-    gemm(false, false, B, w, w_in, T(1), tangent[l - 1], w_in, params + shape.weight_offset[l], w, T(0), tangent[l],
-         w);
-    apply_mask(static_cast<std::size_t>(B) * w, hidden[l], tangent[l]);
+    T* tl = tangent[l] + first * w;
+    gemm(false, false, rows, w, w_in, T(1), tangent[l - 1] + first * w_in, w_in, params + shape.weight_offset[l], w,
+         T(0), tl, w);
+    apply_mask(static_cast<std::size_t>(rows) * w, hidden[l] + first * w, tl);
   }
+}
+
+template <class T>
+void mlp_tangent_forward(const MlpShape& shape, const T* params, int B, const T* dx, int lddx, int col, int count,
+                         const T* const* hidden, T* const* tangent) {
+  mlp_tangent_forward_rows(shape, params, 0, B, dx, lddx, col, count, hidden, tangent);
 }
 
 template <class T>
@@ -301,6 +310,8 @@ void mlp_weight_gradients(const MlpShape& shape, int B, const T* x, int ldx, con
   template void mlp_input_gradient<T>(const MlpShape&, const T*, int, const T*, int, int, T*, int);                \
   template void mlp_tangent_forward<T>(const MlpShape&, const T*, int, const T*, int, int, int, const T* const*,   \
                                        T* const*);                                                                \
+  template void mlp_tangent_forward_rows<T>(const MlpShape&, const T*, int, int, const T*, int, int, int,         \
+                                            const T* const*, T* const*);                                          \
   template void dense_weight_gradient<T>(int, int, int, const T*, int, const T*, const T*, T*, T*);                \
   template void mlp_weight_gradients<T>(const MlpShape&, int, const T*, int, const T* const*, const T* const*,     \
                                         const T*, T*);

@@ -12,6 +12,9 @@
 
 namespace edac::nn {
 
+// Rows per block when a kernel takes a large batch in blocks (docs/performance.md#row-blocks).
+constexpr int kMlpRowBlock = 256;
+
 // sizes = {in, h1, ..., hL, out}. Layer l maps sizes[l] -> sizes[l+1]; every layer but the
 // last applies ReLU. Parameters of layer l, contiguous: W_l stored [in][out] row-major
 // (rows are input features, so y = x · W + b, as the official EDAC code stores ensemble
@@ -86,6 +89,11 @@ void mlp_input_gradient(const MlpShape& shape, const T* params, int B, const T* 
 template <class T>
 void mlp_tangent_forward(const MlpShape& shape, const T* params, int B, const T* dx, int lddx, int col, int count,
                          const T* const* hidden, T* const* tangent);
+
+// mlp_tangent_forward for rows [r0, r0 + rows) of full-batch dx, hidden and tangent buffers.
+template <class T>
+void mlp_tangent_forward_rows(const MlpShape& shape, const T* params, int r0, int rows, const T* dx, int lddx, int col,
+                              int count, const T* const* hidden, T* const* tangent);
 
 // Accumulates one layer's gradients: dW += leftᵀ · delta; db += Σ_b bias_scale_b · delta_b
 // (bias_scale nullptr: 1). delta nullptr (only for out == 1) means 1 for every row.
