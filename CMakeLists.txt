@@ -247,6 +247,7 @@ add_executable(edac_tests
   tests/test_act_hardening.cpp
   tests/test_safetensors_hardening.cpp
   tests/test_sweep.cpp
+  tests/test_thread_pool.cpp
 )
 target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac_tests PRIVATE edac_engine GTest::gtest)

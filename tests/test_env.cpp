@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/rng.h"
 #include "env/environment.h"
 #include "env/rollout.h"
 #include "env/models.h"
@@ -238,6 +239,47 @@ TEST(Env, ResetIsDeterministicPerSeedWithTheStatedNoise) {
       if (bound < 0.1) {
         for (double v : s.qvel) EXPECT_LE(std::abs(v), bound);
       }
+    }
+  }
+}
+
+TEST(Env, AResetAfterAnyHistoryStartsTheEpisodeOfAFreshEnvAndOfMujocosFullReset) {
+  // reset() clears only what a step reads, not all of mjData (environment.cpp): after episodes
+  // of falls and contacts, and a rejected unstable state, the next episode must be bit for bit
+  // the one a fresh env starts and the one after MuJoCo's own mj_resetData.
+  for (const char* name : {"halfcheetah", "hopper", "walker2d"}) {
+    auto used = make_env(name), fresh = make_env(name), full = make_env(name);
+    const int A = used->spec().act_dim;
+    Rng rng(11, "history");
+    std::vector<double> act(A);
+    for (auto* e : {used.get(), full.get()}) {
+      e->reset(1);
+      auto s = e->state();
+      s.qvel[0] = 1e300;  // an unstable step leaves MuJoCo's warning counters set
+      e->set_state(s);
+      EXPECT_TRUE(e->step(act).unstable) << name;
+      e->reset(2);
+      for (int t = 0; t < 3000; ++t) {
+        for (auto& x : act) x = rng.uniform(-1, 1);
+        if (e->step(act).done()) e->reset(static_cast<std::uint64_t>(t));
+      }
+    }
+    mj_resetData(full->model(), full->data());
+    const auto first = used->reset(42);
+    EXPECT_EQ(used->data()->warning[mjWARN_BADQVEL].number, 0) << name;
+    ASSERT_EQ(first, fresh->reset(42)) << name;
+    ASSERT_EQ(first, full->reset(42)) << name;
+    Rng actions(12, "episode");
+    for (int t = 0; t < 1000; ++t) {
+      for (auto& x : act) x = actions.uniform(-1, 1);
+      const auto a = used->step(act), b = fresh->step(act), c = full->step(act);
+      ASSERT_EQ(a.observation, b.observation) << name << " step " << t;
+      ASSERT_EQ(a.observation, c.observation) << name << " step " << t;
+      ASSERT_EQ(a.reward, b.reward);
+      ASSERT_EQ(a.reward, c.reward);
+      ASSERT_EQ(a.terminated, b.terminated);
+      ASSERT_FALSE(a.unstable);
+      if (a.done()) break;
     }
   }
 }

@@ -1,5 +1,6 @@
 // edac.make_vec: n copies of an environment stepped together on worker threads (the engine's
-// ThreadPool) with the GIL released. Episodes reset themselves when they end (the observation
+// ThreadPool) with the GIL released; copy i always on thread i mod threads (Schedule::by_thread),
+// so its simulation state stays in one core's cache from step to step. Episodes reset themselves when they end (the observation
 // returned is then the next episode's first; the last one is in info["final_observation"]).
 //
 // What a step holds the GIL for is kept small, since it is the serial part of every step: the
@@ -143,7 +144,7 @@ class VectorEnv {
       pool_->run(static_cast<std::size_t>(n), [&](std::size_t i, int) {
         const std::vector<double> o = envs_[i]->reset(episode_seeds[i]);
         std::copy(o.begin(), o.end(), out + i * static_cast<std::size_t>(D));
-      });
+      }, Schedule::by_thread);
     }
     py::dict info;
     info["episode_seed"] = py::array_t<std::uint64_t>(n, episode_seeds.data());
@@ -183,7 +184,7 @@ class VectorEnv {
           std::fill(final_row, final_row + D, 0.0);
         }
         std::copy(r.observation.begin(), r.observation.end(), obs.doubles() + i * D);
-      });
+      }, Schedule::by_thread);
     }
     const VectorInfoKeys& v = vector_info_keys();
     const InfoKeys& k = v.k;
@@ -219,7 +220,7 @@ class VectorEnv {
       pool_->run(static_cast<std::size_t>(n), [&](std::size_t i, int) {
         const double* action = a.data + static_cast<std::size_t>(t) * round_size + i * static_cast<std::size_t>(A);
         if (envs_[i]->step({action, static_cast<std::size_t>(A)}).done()) envs_[i]->reset(seeds_[i].next(std::nullopt));
-      });
+      }, Schedule::by_thread);
   }
 
   // Each copy's current state as a (height, width, 3) uint8 array, drawn on the worker threads
@@ -236,7 +237,7 @@ class VectorEnv {
     }
     {
       py::gil_scoped_release release;
-      pool_->run(n, [&](std::size_t i, int) { renderers_[i]->draw(envs_[i]->data(), frames_[i].data()); });
+      pool_->run(n, [&](std::size_t i, int) { renderers_[i]->draw(envs_[i]->data(), frames_[i].data()); }, Schedule::by_thread);
     }
     py::tuple out(n);
     for (std::size_t i = 0; i < n; ++i) out[i] = image_array(frames_[i].data(), width, height);

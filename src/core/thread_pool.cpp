@@ -40,15 +40,23 @@ ThreadPool::~ThreadPool() {
 }
 
 void ThreadPool::work_on_current_job(int thread_index) {
-  for (;;) {
-    const std::size_t i = next_task_.fetch_add(1);
-    if (i >= job_count_) break;
+  auto attempt = [&](std::size_t i) {
     try {
       (*job_)(i, thread_index);
     } catch (...) {
       std::lock_guard<std::mutex> lock(mutex_);
       if (!first_error_) first_error_ = std::current_exception();
     }
+  };
+  if (schedule_ == Schedule::by_thread) {
+    const std::size_t stride = workers_.size() + 1;
+    for (std::size_t i = static_cast<std::size_t>(thread_index); i < job_count_; i += stride) attempt(i);
+    return;
+  }
+  for (;;) {
+    const std::size_t i = next_task_.fetch_add(1);
+    if (i >= job_count_) break;
+    attempt(i);
   }
 }
 
@@ -88,7 +96,7 @@ void ThreadPool::worker_loop(int thread_index) {
   }
 }
 
-void ThreadPool::run(std::size_t count, TaskRef task) {
+void ThreadPool::run(std::size_t count, TaskRef task, Schedule schedule) {
   if (count == 0) return;
   if (workers_.empty() || count == 1) {
     for (std::size_t i = 0; i < count; ++i) task(i, 0);
@@ -98,6 +106,7 @@ void ThreadPool::run(std::size_t count, TaskRef task) {
     std::lock_guard<std::mutex> lock(mutex_);
     job_ = &task;
     job_count_ = count;
+    schedule_ = schedule;
     next_task_.store(0);
     first_error_ = nullptr;
     busy_workers_.store(static_cast<int>(workers_.size()), std::memory_order_relaxed);

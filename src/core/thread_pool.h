@@ -1,6 +1,6 @@
 // A persistent pool of worker threads that runs `count` independent tasks and waits.
-// Tasks are claimed dynamically, so results must not depend on which thread runs a task:
-// callers give each task its own output and reduce in a fixed order afterwards.
+// By default tasks are claimed dynamically, so results must not depend on which thread runs a
+// task: callers give each task its own output and reduce in a fixed order afterwards.
 #pragma once
 #include <atomic>
 #include <condition_variable>
@@ -30,6 +30,12 @@ class TaskRef {
   void (*call_)(void*, std::size_t, int);
 };
 
+// Which thread runs which task. `dynamic`: the next free thread claims the next task, which
+// balances uneven tasks. `by_thread`: task i runs on thread i mod num_threads(), every time, so
+// what a task works on stays in that core's cache from one run to the next (the copies of a
+// vector env, stepped in lockstep).
+enum class Schedule { dynamic, by_thread };
+
 class ThreadPool {
  public:
   // `num_threads` counts the calling thread, which also runs tasks. `on_thread_start` runs
@@ -44,7 +50,7 @@ class ThreadPool {
 
   // Runs task(i, thread_index) for i in [0, count); thread_index in [0, num_threads()).
   // Rethrows the first exception a task threw, after all tasks have finished.
-  void run(std::size_t count, TaskRef task);
+  void run(std::size_t count, TaskRef task, Schedule schedule = Schedule::dynamic);
 
  private:
   void worker_loop(int thread_index);
@@ -56,6 +62,7 @@ class ThreadPool {
   std::condition_variable done_;
   const TaskRef* job_ = nullptr;
   std::size_t job_count_ = 0;
+  Schedule schedule_ = Schedule::dynamic;
   std::atomic<std::size_t> next_task_{0};
   std::atomic<std::size_t> generation_{0};  // the job's number: written under the lock, spun on without it
   std::atomic<int> busy_workers_{0};

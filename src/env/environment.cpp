@@ -79,8 +79,30 @@ void Environment::add_uniform_noise(Rng& rng, int nq, int nv, double qpos_scale,
   for (int i = 0; i < nv; ++i) qvel[i] += rng.uniform(-qvel_scale, qvel_scale);
 }
 
+// What mj_resetData does that can change a later step: time, the state and its inputs, the
+// solver's warm start and the warning counters (the instability check reads them), without
+// clearing the rest of mjData's buffers (megabytes of constraint arrays, and 100 µs, twice a
+// hopper step), which mj_forward rewrites before anything reads them. Models with actuator
+// activations, mocap bodies or user data do not occur here; for them it is MuJoCo's own reset.
+void Environment::reset_data() {
+  mjData* d = data_;
+  const mjModel* m = model_;
+  if (m->na > 0 || m->nmocap > 0 || m->nuserdata > 0) {
+    mj_resetData(m, d);
+    return;
+  }
+  d->time = 0;
+  std::copy(m->qpos0, m->qpos0 + m->nq, d->qpos);
+  std::fill(d->qvel, d->qvel + m->nv, 0.0);
+  std::fill(d->qacc_warmstart, d->qacc_warmstart + m->nv, 0.0);
+  std::fill(d->qfrc_applied, d->qfrc_applied + m->nv, 0.0);
+  std::fill(d->xfrc_applied, d->xfrc_applied + 6 * m->nbody, 0.0);
+  std::fill(d->ctrl, d->ctrl + m->nu, 0.0);
+  std::memset(d->warning, 0, sizeof d->warning);
+}
+
 std::vector<double> Environment::reset(std::uint64_t seed) {
-  mj_resetData(model_, data_);
+  reset_data();
   Rng rng(seed, "env_reset");
   std::vector<double> qpos(model_->qpos0, model_->qpos0 + model_->nq), qvel(model_->nv, 0.0);
   add_reset_noise(rng, qpos.data(), qvel.data());

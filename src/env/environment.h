@@ -67,7 +67,7 @@ class Environment {
 
   const EnvSpec& spec() const { return spec_; }
 
-  // Starts an episode: MuJoCo's reset, then the env's noise on qpos (drawn first) and qvel,
+  // Starts an episode: MuJoCo's reset (of what a step reads), then the env's noise on qpos (drawn first) and qvel,
   // from a stream seeded by `seed`. Returns the observation.
   std::vector<double> reset(std::uint64_t seed);
   // One env step with `action` (act_dim values, finite; clipped to [−1, 1]).
@@ -100,6 +100,7 @@ class Environment {
   EnvSpec spec_;
 
  private:
+  void reset_data();  // mj_resetData's effect on everything a step reads (environment.cpp)
   mjModel_* model_ = nullptr;
   mjData_* data_ = nullptr;
   int elapsed_steps_ = 0;
