@@ -73,7 +73,7 @@ def entry_from_run(run, kind, seconds_note):
     c = selection[kind]
     return {"env": summary["env"], "kind": kind, "step": c["step"], "seed": summary["seed"],
             "run_steps": summary["steps"], "hours": summary["seconds"] / 3600, "machine": seconds_note,
-            "data_return": c["data_return"], "data_episodes": selection["final_episodes"],
+            "data_return": c["data_return"], "data_episodes": c["episodes"],
             "data_normalized": c["normalized_score"], "target_return": c["target_return"],
             "target_normalized": c["target_normalized_score"], "within": c["within_tolerance"]}
 

@@ -21,7 +21,7 @@ from stop_and_resume import fail, stop_and_resume
 
 STEPS = 6000
 ARGS = ["hopper", "--start-steps", "500", "--checkpoint-every", "1000", "--state-every", "1200",
-        "--eval-episodes", "1", "--hidden", "32,32", "--threads", "1"]
+        "--eval-episodes", "1", "--dataset-rows", "3000", "--hidden", "32,32", "--threads", "1"]
 
 
 def read(path):

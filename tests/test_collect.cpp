@@ -106,6 +106,7 @@ collect::CollectTrainOptions tiny_train(const fs::path& dir, int threads) {
   o.batch_size = 64;
   o.checkpoint_every = 1000;
   o.eval_episodes = 2;
+  o.select_dataset_rows = 3000;
   o.hidden = {32, 32};
   o.threads = threads;
   o.out_dir = dir.string();
@@ -296,21 +297,31 @@ TEST(SelectPolicies, ChoosesByTheReturnOfTheDataEachCheckpointMakes) {
   collect::SelectOptions o;
   o.run_dir = dir.string();
   o.episodes = 3;
-  o.final_episodes = 6;
+  o.dataset_rows = 3000;
   o.finalists = 3;  // every checkpoint: the choice is then the arg-min over all of them
   o.threads = 2;
   o.targets = extreme_targets();
   const collect::Selection s = collect::select_policies(o);
   ASSERT_EQ(s.checkpoints.size(), 3u);
-  // The data return is the mean return of sampled-action episodes; recompute every finalist's.
+  // A finalist's data return is that of the dataset `collect dataset` makes from it (3000
+  // rows, seed 0): make each one and read its mean return.
   std::vector<double> final_returns;
-  for (const auto& c : s.checkpoints)
-    final_returns.push_back(eval::evaluate_actor(policy::load_actor(c.file), "hopper", 6, o.seed + 1, 1, true).mean_return);
+  for (const auto& c : s.checkpoints) {
+    collect::CollectDatasetOptions d;
+    d.env = "hopper";
+    d.kind = "medium";
+    d.medium_policy = c.file;
+    d.size = 3000;
+    d.out = (dir / ("data-" + std::to_string(c.step) + ".hdf5")).string();
+    final_returns.push_back(collect::collect_dataset(d).mean_return);
+  }
   const auto lowest = std::min_element(final_returns.begin(), final_returns.end()) - final_returns.begin();
   const auto highest = std::max_element(final_returns.begin(), final_returns.end()) - final_returns.begin();
   EXPECT_EQ(s.medium.chosen.step, s.checkpoints[static_cast<std::size_t>(lowest)].step);
   EXPECT_EQ(s.expert.chosen.step, s.checkpoints[static_cast<std::size_t>(highest)].step);
-  EXPECT_EQ(s.expert.chosen.mean_return, final_returns[static_cast<std::size_t>(highest)]);
+  // (The file holds rewards as float32, the estimate sums them in double.)
+  EXPECT_NEAR(s.expert.chosen.mean_return, final_returns[static_cast<std::size_t>(highest)],
+              1e-5 * std::abs(final_returns[static_cast<std::size_t>(highest)]));
   EXPECT_FALSE(s.medium.within_tolerance);
   // A target at a checkpoint's own final data return is met within tolerance.
   o.targets.expert_return = final_returns[1];

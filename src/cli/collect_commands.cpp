@@ -126,6 +126,7 @@ void add_collect_train(CLI::App& collect_cmd, Commands& out) {
       cmd->add_option("--checkpoint-every", o.checkpoint_every, "Steps between evaluated checkpoints")->capture_default_str()->check(positive()),
       cmd->add_option("--state-every", o.state_every, "Steps between saved states for --resume (at the next episode end)")->capture_default_str()->check(positive()),
       cmd->add_option("--eval-episodes", o.eval_episodes, "Episodes per evaluation")->capture_default_str()->check(positive()),
+      cmd->add_option("--dataset-rows", o.select_dataset_rows, "Rows of the datasets by which the final choice of medium and expert is made (collect select --dataset-rows)")->capture_default_str()->check(CLI::Range(std::int64_t{2}, std::int64_t{1} << 40)),
       cmd->add_option("--hidden", a->hidden, "Hidden sizes of actor and critics")->capture_default_str()};
   // Their defaults depend on the env, so only given values replace them.
   a->medium_return_option = cmd->add_option("--medium-return", a->medium_return, kMediumReturnHelp);
@@ -145,9 +146,10 @@ void add_collect_select(CLI::App& collect_cmd, Commands& out) {
   CLI::Option* medium_option = cmd->add_option("--medium-return", *medium, kMediumReturnHelp);
   CLI::Option* expert_option = cmd->add_option("--expert-return", *expert, kExpertReturnHelp);
   cmd->add_option("--episodes", o->episodes, "Episodes per checkpoint (sampled actions)")->capture_default_str()->check(positive());
-  cmd->add_option("--final-episodes", o->final_episodes, "Episodes for the checkpoints nearest each target")->capture_default_str()->check(positive());
-  cmd->add_option("--finalists", o->finalists, "Checkpoints re-estimated for each target")->capture_default_str()->check(positive());
-  cmd->add_option("--seed", o->seed, "Seed of the evaluation episodes")->capture_default_str();
+  cmd->add_option("--finalists", o->finalists, "Checkpoints nearest each target, estimated again by the dataset each makes")->capture_default_str()->check(positive());
+  cmd->add_option("--dataset-rows", o->dataset_rows, "Rows of that dataset (as collect dataset --size)")->capture_default_str()->check(CLI::Range(std::int64_t{2}, std::int64_t{1} << 40));
+  cmd->add_option("--dataset-seed", o->dataset_seed, "Seed of that dataset (as collect dataset --seed)")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of the first estimates' episodes")->capture_default_str();
   cmd->add_option("--threads", o->threads, "Threads (0 = all cores); the result does not depend on it")->capture_default_str();
   out.push_back({cmd, [o, medium, expert, medium_option, expert_option] {
                    if (medium_option->count() > 0) o->targets.medium_return = *medium;

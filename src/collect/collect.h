@@ -29,6 +29,8 @@
 #include <string>
 #include <vector>
 
+#include "nn/actor.h"
+
 namespace edac::collect {
 
 struct CollectTrainOptions {
@@ -46,6 +48,7 @@ struct CollectTrainOptions {
   // the first episode end at or after every multiple of this, and when a stop is requested.
   int state_every = 50000;
   int eval_episodes = 5;
+  std::int64_t select_dataset_rows = 1000000;  // SelectOptions::dataset_rows of the choice at the end
   std::vector<int> hidden = {256, 256};
   int threads = 0;
   bool overwrite = false;
@@ -61,9 +64,13 @@ struct SelectOptions {
   std::string run_dir;
   SelectTargets targets;
   int episodes = 20;        // per checkpoint, for every checkpoint
-  int final_episodes = 100;  // for the few checkpoints nearest each target
-  int finalists = 5;
-  std::uint64_t seed = 1;   // evaluation episodes (not those of a dataset made with --seed 0)
+  int finalists = 5;        // the checkpoints nearest each target, estimated again
+  std::uint64_t seed = 1;   // the first estimates' episodes (not those of a dataset made with --seed 0)
+  // A finalist's data return is the mean return of the very dataset `collect dataset` makes
+  // from it with these rows and seed (the defaults of a shipped dataset), so that the file
+  // lands where the choice aimed, not only the policy's average episode.
+  std::int64_t dataset_rows = 1000000;
+  std::uint64_t dataset_seed = 0;
   int threads = 0;
 };
 
@@ -72,11 +79,11 @@ struct DataReturn {
   std::int64_t step = 0;
   std::string file;
   double mean_return = 0, normalized_score = 0;
-  int episodes = 0;
+  int episodes = 0;  // the episodes behind the estimate (a finalist's: the dataset's complete ones)
 };
 
 struct PolicyChoice {
-  DataReturn chosen;          // with final_episodes
+  DataReturn chosen;          // its dataset's return
   double target_return = 0, target_normalized = 0, tolerance_normalized = 0;
   bool within_tolerance = false;
 };
@@ -137,5 +144,14 @@ struct CollectDatasetResult {
 };
 
 CollectDatasetResult collect_dataset(const CollectDatasetOptions& options);
+
+// The mean return of the complete episodes of the `size`-row medium or expert dataset that
+// collect_dataset makes from `actor` with `seed`, without keeping its rows.
+struct DatasetReturn {
+  double mean_return = 0;
+  int episodes = 0;
+};
+DatasetReturn dataset_return(const std::string& env_name, const nn::TanhGaussianActor<float>& actor,
+                             std::int64_t size, std::uint64_t seed, int num_envs);
 
 }  // namespace edac::collect

@@ -73,6 +73,30 @@ data::DatasetBuilder collect_rows(const std::string& env_name, const BehaviourPo
 
 }  // namespace
 
+DatasetReturn dataset_return(const std::string& env_name, const nn::TanhGaussianActor<float>& actor,
+                             std::int64_t size, std::uint64_t seed, int num_envs) {
+  const env::PolicyFactory factory = [&actor](const env::EnvSpec&) -> std::unique_ptr<env::Policy> {
+    return std::make_unique<eval::ActorPolicy>(actor, true);
+  };
+  env::EpisodeRunner runner(env_name, factory, std::max(1, num_envs), nn::init_kernel_thread);
+  const int K = runner.num_envs();
+  // collect_rows' episodes in its order; an episode is in the file whole if it ends by row `size`.
+  DatasetReturn r;
+  double sum = 0;
+  std::int64_t rows = 0;
+  for (int first = 0; rows < size; first += K)
+    for (const env::EpisodeResult& e : runner.run(first, K, seed)) {
+      if (rows >= size) break;
+      rows += e.length;
+      if (rows <= size) {
+        sum += e.episode_return;
+        ++r.episodes;
+      }
+    }
+  r.mean_return = r.episodes > 0 ? sum / r.episodes : 0.0;
+  return r;
+}
+
 CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
   const std::string env_name = env::resolve_env_name(o.env);
   if (std::find(data::dataset_kinds().begin(), data::dataset_kinds().end(), o.kind) == data::dataset_kinds().end()) {

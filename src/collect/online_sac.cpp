@@ -87,6 +87,7 @@ nlohmann::json options_json(const CollectTrainOptions& o) {
           {"checkpoint_every", o.checkpoint_every},
           {"state_every", o.state_every},
           {"eval_episodes", o.eval_episodes},
+          {"select_dataset_rows", o.select_dataset_rows},
           {"hidden", o.hidden}};
 }
 
@@ -284,6 +285,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, const SelectTargets
   select.run_dir = dir.string();
   select.targets = targets;
   select.threads = threads;
+  select.dataset_rows = o.select_dataset_rows;
   result.selection = select_and_summarize(select, summary);
   return result;
 }
@@ -324,6 +326,7 @@ void check_train_options(const CollectTrainOptions& o) {
   require(o.batch_size >= 1, "the batch size must be at least 1");
   require(o.buffer_size >= 1, "--buffer-size must be at least 1");
   require(o.eval_episodes >= 1, "--eval-episodes must be at least 1");
+  require(o.select_dataset_rows >= 2, "--dataset-rows must be at least 2");
   require(!o.hidden.empty() && std::all_of(o.hidden.begin(), o.hidden.end(), [](int h) { return h >= 1; }),
           "--hidden must be positive layer sizes");
   const std::string bad_path = unrepresentable_text(o.out_dir);
@@ -386,6 +389,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
     o.checkpoint_every = j.at("checkpoint_every").get<int>();
     o.state_every = j.at("state_every").get<int>();
     o.eval_episodes = j.at("eval_episodes").get<int>();
+    o.select_dataset_rows = j.value("select_dataset_rows", std::int64_t{1000000});  // states from before the option
     o.hidden = j.at("hidden").get<std::vector<int>>();
     // ("medium_return" in states before select_policies was a threshold of training; unused.)
   } catch (const nlohmann::json::exception&) {

@@ -37,6 +37,13 @@ DataReturn data_return(const std::string& env, const std::string& file, std::int
   return {step, file, r.mean_return, r.mean_normalized_score, episodes};
 }
 
+// A finalist's return: that of the dataset collect_dataset would make from it.
+DataReturn dataset_estimate(const env::EnvSpec& spec, const DataReturn& first, const SelectOptions& o, int threads) {
+  const DatasetReturn r = dataset_return(spec.name, policy::load_actor(first.file), o.dataset_rows, o.dataset_seed, threads);
+  const double normalized = 100.0 * (r.mean_return - spec.ref_min_score) / (spec.ref_max_score - spec.ref_min_score);
+  return {first.step, first.file, r.mean_return, normalized, r.episodes};
+}
+
 // The default target of `kind`: the mean return of D4RL's v2 file.
 double published_mean_return(const std::string& env, const std::string& kind) {
   const std::string name = env + "-" + kind + "-v2";
@@ -65,13 +72,14 @@ PolicyChoice choose(const std::vector<DataReturn>& all, double target, double to
   for (const DataReturn& d : order) {
     auto known = final_estimates.find(d.step);
     if (known == final_estimates.end())
-      known = final_estimates.emplace(d.step, data_return(spec.name, d.file, d.step, o.final_episodes, o.seed + 1, threads)).first;
+      known = final_estimates.emplace(d.step, dataset_estimate(spec, d, o, threads)).first;
     finals.push_back(known->second);
     if (progress) {
-      char line[160];
-      std::snprintf(line, sizeof line, "  step %9lld: data return %9.1f (normalised %6.1f) over %d episodes",
+      char line[200];
+      std::snprintf(line, sizeof line,
+                    "  step %9lld: data return %9.1f (normalised %6.1f), its %lld-row dataset's %d complete episodes",
                     static_cast<long long>(d.step), finals.back().mean_return, finals.back().normalized_score,
-                    o.final_episodes);
+                    static_cast<long long>(o.dataset_rows), finals.back().episodes);
       progress(line);
     }
   }
@@ -124,8 +132,8 @@ Selection select_policies(const SelectOptions& o, const std::function<void(const
 
 Selection select_and_summarize(const SelectOptions& o, nlohmann::json summary,
                                const std::function<void(const std::string&)>& progress) {
-  require(o.episodes >= 1 && o.final_episodes >= 1 && o.finalists >= 1,
-          "--episodes, --final-episodes and --finalists must be at least 1");
+  require(o.episodes >= 1 && o.finalists >= 1 && o.dataset_rows >= 2,
+          "--episodes and --finalists must be at least 1, --dataset-rows at least 2");
   const fs::path dir(o.run_dir);
   std::string env;
   try {
@@ -184,7 +192,8 @@ Selection select_and_summarize(const SelectOptions& o, nlohmann::json summary,
   for (const DataReturn& d : all) table.push_back(to_json(d));
   nlohmann::json selection{{"env", env},
                            {"episodes", o.episodes},
-                           {"final_episodes", o.final_episodes},
+                           {"dataset_rows", o.dataset_rows},
+                           {"dataset_seed", o.dataset_seed},
                            {"finalists", o.finalists},
                            {"seed", o.seed},
                            {"medium", to_json(s.medium)},
