@@ -20,9 +20,23 @@ namespace {
 thread_local Precision thread_precision = Precision::fp32;
 thread_local bool in_library = false;
 
+// Around every oneDNN call. Its kernels run on the calling thread alone (edac parallelises over
+// ensemble members itself), so that their summation order, and with it a result's last bits,
+// never depends on the core count: with OpenMP's default of one thread per core, a batch-1
+// actor product split its sums, and `edac render` played another episode than `edac eval`.
+// The caller's own OpenMP setting is restored afterwards.
 struct LibraryCall {
-  LibraryCall() { in_library = true; }
-  ~LibraryCall() { in_library = false; }
+  int caller_threads = omp_get_max_threads();
+  LibraryCall() {
+    in_library = true;
+    if (caller_threads != 1) omp_set_num_threads(1);
+  }
+  ~LibraryCall() {
+    if (caller_threads != 1) omp_set_num_threads(caller_threads);
+    in_library = false;
+  }
+  LibraryCall(const LibraryCall&) = delete;
+  LibraryCall& operator=(const LibraryCall&) = delete;
 };
 
 void check(dnnl_status_t status, const char* what) {

@@ -36,8 +36,9 @@ void gemm(bool trans_a, int M, int N, int K, float alpha, const float* A, int ld
 void gemm(bool trans_a, int M, int N, int K, double alpha, const double* A, int lda, const SharedB<double>& B,
           double beta, double* C, int ldc);
 
-// Call once on every thread that runs kernels: oneDNN's GEMM runs on the calling thread only,
-// because edac parallelises over ensemble members itself.
+// Sets this thread's OpenMP threads to one, as a thread pool's threads want: every GEMM above
+// runs oneDNN on the calling thread alone anyway (edac parallelises over ensemble members
+// itself, and a result must not depend on the core count), restoring the caller's setting.
 void init_kernel_thread();
 
 // The precision of the float GEMMs' inputs. Everything else (weights, Adam, reductions,
