@@ -113,8 +113,9 @@ def write_readme(entries):
                     f"| {e['target_return']:.1f} ({e['target_normalized']:.1f}) "
                     f"| {'yes' if e['within'] else 'NO'} (±{TOLERANCE[e['kind']]:g}) "
                     f"| {e['eval'][0]:.1f} ± {e['eval'][1]:.1f} | {e['eval'][2]:.1f} |\n")
-        f.write("\nA run rebuilds its checkpoints exactly on the same kind of machine: other CPUs round the "
-                "networks' arithmetic differently, so a run there follows another trajectory.\n")
+        f.write("\nA run rebuilds its checkpoints exactly on the same kind of machine; on another CPU oneDNN may "
+                "choose other kernels, which round the networks' arithmetic differently, and the run then follows "
+                "another trajectory.\n")
 
 
 def main():
