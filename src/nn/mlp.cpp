@@ -47,12 +47,6 @@ LayerBuffers<T>::LayerBuffers(const MlpShape& shape, int rows) : rows_(rows) {
 
 namespace {
 
-// Rows per block of a large batch (CQL's B(1 + 3n) rows, EDAC at B = 2048): a block's
-// activations and deltas of every layer stay in the core's L2 cache between the passes that
-// write and read them, instead of every pass streaming the whole batch through memory
-// (docs/performance.md#row-blocks). A batch of at most this many rows is one block.
-constexpr int kRowBlock = kMlpRowBlock;
-
 // Bias and ReLU (or bias alone) over a freshly computed B × out block.
 template <class T>
 void add_bias(int B, int out, const T* b, T* y, bool relu) {
@@ -134,8 +128,8 @@ void mlp_forward(const MlpShape& shape, const T* params, int B, const T* x, int 
   std::array<LayerWeights<T>, kSharedSlots> shared;
   for (int l = 0; l <= L && l < kSharedSlots; ++l) shared[static_cast<std::size_t>(l)] = layer_weights(shape, params, l, false);
   // Every layer of one row block, then the next block.
-  for (int r0 = 0; r0 < B; r0 += kRowBlock) {
-    const int rows = std::min(kRowBlock, B - r0);
+  for (int r0 = 0; r0 < B; r0 += kMlpRowBlock) {
+    const int rows = std::min(kMlpRowBlock, B - r0);
     const T* input = x + static_cast<std::size_t>(r0) * ldx;
     int ld = ldx;
     for (int l = 0; l <= L; ++l) {
@@ -224,7 +218,7 @@ template <class T>
 void mlp_backward_deltas(const MlpShape& shape, const T* params, int B, const T* const* hidden, const T* seed,
                          T* const* delta) {
   const SharedLayers<T> shared = share_transposed(shape, params);
-  for (int r0 = 0; r0 < B; r0 += kRowBlock) block_deltas(shape, params, shared, r0, std::min(kRowBlock, B - r0), hidden, seed, delta);
+  for (int r0 = 0; r0 < B; r0 += kMlpRowBlock) block_deltas(shape, params, shared, r0, std::min(kMlpRowBlock, B - r0), hidden, seed, delta);
 }
 
 template <class T>
@@ -232,8 +226,8 @@ void mlp_backward(const MlpShape& shape, const T* params, int B, const T* x, int
                   const T* seed, T* const* delta, T* grads) {
   const SharedLayers<T> shared = share_transposed(shape, params);
   // Each block's deltas, then its share of the weight gradients while they are in cache.
-  for (int r0 = 0; r0 < B; r0 += kRowBlock) {
-    const int rows = std::min(kRowBlock, B - r0);
+  for (int r0 = 0; r0 < B; r0 += kMlpRowBlock) {
+    const int rows = std::min(kMlpRowBlock, B - r0);
     block_deltas(shape, params, shared, r0, rows, hidden, seed, delta);
     block_weight_gradients(shape, r0, rows, x, ldx, hidden, delta, seed, grads);
   }

@@ -12,7 +12,10 @@
 
 namespace edac::nn {
 
-// Rows per block when a kernel takes a large batch in blocks (docs/performance.md#row-blocks).
+// Rows per block of a large batch (CQL's B(1 + 3n) rows, EDAC at B = 2048): a block's
+// activations and deltas of every layer stay in the core's L2 cache between the passes that
+// write and read them, instead of every pass streaming the whole batch through memory
+// (docs/performance.md#row-blocks). A batch of at most this many rows is one block.
 constexpr int kMlpRowBlock = 256;
 
 // sizes = {in, h1, ..., hL, out}. Layer l maps sizes[l] -> sizes[l+1]; every layer but the
