@@ -12,6 +12,7 @@ import csv
 import glob
 import json
 import os
+import re
 import shutil
 import signal
 import statistics
@@ -126,6 +127,9 @@ def main():
     out, _ = proc.communicate(timeout=60)
     if proc.returncode != 130:
         fail(f"the stopped sweep exited {proc.returncode}, not 130:\n{out}")
+    counts = re.search(r"(\d+) finished, (\d+) interrupted, (\d+) not started, (\d+) failed", out)
+    if not counts or int(counts[2]) != len(running) or sum(int(c) for c in counts.groups()) != 4:
+        fail(f"the stopped sweep's summary does not count its {len(running)} stopped runs and the rest:\n{out}")
     rows = statuses(edac, stopped)
     for i in running:
         if rows[i]["state"] != "interrupted":

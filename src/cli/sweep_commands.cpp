@@ -144,9 +144,10 @@ int run_sweep(const SweepArgs& a) {
   options.stop_requested = [] { return stop_signal() != 0; };
   options.message = say;
   const sweep::LocalResult r = sweep::run_local(manifest, options);
-  std::printf("%s: %d finished, %d interrupted, %d failed, %d running elsewhere (edac sweep status %s)\n",
-              manifest.dir.c_str(), r.finished, r.interrupted, r.failed, r.elsewhere, manifest.dir.c_str());
-  if (r.interrupted > 0 && stop_signal() != 0) return 128 + stop_signal();
+  std::printf("%s: %d finished, %d interrupted, %d not started, %d failed, %d running elsewhere (edac sweep status %s)\n",
+              manifest.dir.c_str(), r.finished, r.interrupted, r.not_started, r.failed, r.elsewhere,
+              manifest.dir.c_str());
+  if (r.interrupted + r.not_started > 0 && stop_signal() != 0) return 128 + stop_signal();
   return r.failed > 0 ? 1 : 0;
 }
 

@@ -151,7 +151,7 @@ LocalResult run_local(const Manifest& m, const LocalOptions& o) {
     if (done < 0 && errno != EINTR && errno != ECHILD) throw Error(std::string("waitpid: ") + std::strerror(errno));
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
-  result.interrupted += static_cast<int>(queue.size());
+  result.not_started = static_cast<int>(queue.size());
   return result;
 }
 

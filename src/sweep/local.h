@@ -22,6 +22,7 @@ struct LocalOptions {
 struct LocalResult {
   int finished = 0;     // finished now or before
   int interrupted = 0;  // stopped by a stop request (resume with the same command)
+  int not_started = 0;  // still queued when the stop came (never started, or interrupted before)
   int failed = 0;       // exited with an error, or failed / unreadable before
   int elsewhere = 0;    // running in another process
 };
