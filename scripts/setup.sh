@@ -5,7 +5,8 @@
 #   scripts/setup.sh                 release build of the edac command in build/
 #   scripts/setup.sh --all           every target (the tests too): what scripts/test.sh builds,
 #                                    and the Slurm packages of the Slurm test
-#   scripts/setup.sh --slurm         also Slurm and munge (scripts/slurm_cluster.sh, edac sweep --backend slurm)
+#   scripts/setup.sh --slurm         also Slurm, munge, slurmdbd and MariaDB (scripts/slurm_cluster.sh,
+#                                    edac sweep --backend slurm)
 #   scripts/setup.sh --with-torch    also Debian's PyTorch and OpenBLAS, for bench/side_by_side.sh
 #   scripts/setup.sh --no-build      packages only
 set -euo pipefail
@@ -57,7 +58,8 @@ if [ "$target" = all ]; then
   command -v npm > /dev/null || packages+=(npm)  # a Node.js from elsewhere brings its own npm
 fi
 [ "$with_torch" = 1 ] && packages+=(python3-torch python3-numpy libopenblas0-pthread libopenblas0-openmp)
-[ "$with_slurm" = 1 ] && packages+=(slurmctld slurmd slurm-client munge)
+# slurmdbd and MariaDB: the test cluster's job accounting (sacct), as real clusters keep it.
+[ "$with_slurm" = 1 ] && packages+=(slurmctld slurmd slurm-client munge slurmdbd mariadb-server)
 
 missing=()
 for p in "${packages[@]}"; do

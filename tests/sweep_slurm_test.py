@@ -1,10 +1,12 @@
 #!/usr/bin/env python3
-"""edac sweep --backend slurm on a real one-node Slurm cluster (scripts/slurm_cluster.sh): a
-sweep of 4 small runs as one job array, one task requeued mid-run with `scontrol requeue`.
-Every run must finish with metrics and final weights bit-identical to the same sweep run
-without interruption by the local backend, the requeued run must have resumed from its
-checkpoint, and submitting the finished sweep again must submit nothing. Requests above the
-cluster's limits and a missing sbatch are refused before anything is written.
+"""edac sweep --backend slurm on a real one-node Slurm cluster with job accounting
+(scripts/slurm_cluster.sh --accounting: slurmdbd on MariaDB): a sweep of 4 small runs as one
+job array, one task requeued mid-run with `scontrol requeue`. Every run must finish with
+metrics and final weights bit-identical to the same sweep run without interruption by the
+local backend, the requeued run must have resumed from its checkpoint, and submitting the
+finished sweep again must submit nothing. Once squeue has forgotten the ended jobs, status
+must still give each run its Slurm state, from sacct. Requests above the cluster's limits and
+a missing sbatch are refused before anything is written.
 
 Usage: sweep_slurm_test.py EDAC REPO WORK
 Slurm's packages missing: installed with scripts/setup.sh --slurm --no-build (never skipped)."""
@@ -20,7 +22,8 @@ import time
 import state_file
 import sweep_fixture
 
-SLURM_PROGRAMS = ("munged", "slurmctld", "slurmd", "sbatch", "squeue", "scontrol")
+SLURM_PROGRAMS = ("munged", "slurmctld", "slurmd", "sbatch", "squeue", "scontrol", "sacct", "slurmdbd", "sacctmgr",
+                  "mariadbd", "mariadb-install-db")
 
 
 def fail(message):
@@ -78,7 +81,7 @@ def main():
     run([edac, "sweep", spec, "--backend", "local", "--jobs", "2", "--dir", local])
 
     cluster = os.path.join(work, "cluster")
-    up = run([os.path.join(repo, "scripts/slurm_cluster.sh"), "up", cluster])
+    up = run([os.path.join(repo, "scripts/slurm_cluster.sh"), "up", cluster, "--accounting"])
     env = dict(os.environ, SLURM_CONF=os.path.join(cluster, "slurm.conf"))
     try:
         # Bad input, refused before anything is written: more CPUs than the node has.
@@ -184,6 +187,24 @@ def main():
         if "4 of 4 runs" not in again:
             fail("the cancelled sweep was not submitted again whole:\n" + again)
         print(f"cancel: {len(stopped)} running runs checkpointed, the sweep submitted again")
+
+        # Accounting: once squeue has forgotten the first sweep's job (MinJobAge, purged about
+        # once a minute), status still gives every run its final Slurm state, from sacct.
+        deadline = time.monotonic() + 150
+        def squeue_lists_job():  # a purged job: squeue says "Invalid job id" on stderr, nothing on stdout
+            return subprocess.run(["squeue", "-h", "-r", "-t", "all", "-j", job, "-o", "%i"], env=env, text=True,
+                                  stdout=subprocess.PIPE, stderr=subprocess.DEVNULL).stdout.strip()
+        while squeue_lists_job():
+            if time.monotonic() > deadline:
+                fail(f"squeue still lists job {job} long after it ended (MinJobAge is 2 s)")
+            time.sleep(2)
+        rows = status(edac, slurm, env)
+        tasks = open(os.path.join(slurm, "slurm", "submit-001.tasks")).read().split()
+        for i, run_id in enumerate(tasks):
+            if rows[run_id]["slurm"] != f"COMPLETED {job}_{i}":
+                fail(f"{run_id}: squeue has forgotten job {job}, and status says '{rows[run_id]['slurm']}', "
+                     f"not 'COMPLETED {job}_{i}' from sacct")
+        print(f"sacct: the 4 tasks of job {job} COMPLETED, after squeue forgot them")
     finally:
         subprocess.run([os.path.join(repo, "scripts/slurm_cluster.sh"), "down", cluster])
     print(f"ok: 4 runs on Slurm, one requeued at update {requeued_at}, bit-identical to the local sweep; "

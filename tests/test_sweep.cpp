@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "sweep/slurm.h"
 #include "sweep/spec.h"
 #include "train/config.h"
 
@@ -89,6 +90,21 @@ TEST(Sweep, SlurmTimeAndMemoryForms) {
   EXPECT_EQ(sweep::parse_memory_mb("1T", "m"), 1024 * 1024);
   for (const char* bad : {"", "4Q", "G", "-1G", "0", "nanG", "1e30G"})
     EXPECT_THROW(sweep::parse_memory_mb(bad, "m"), Error) << bad;
+}
+
+// The task names squeue and sacct print: one task, or an array's tasks not yet started (sacct
+// always prints those as one line), whose runs status must each get their state.
+TEST(Sweep, SlurmArrayTaskNames) {
+  using V = std::vector<std::size_t>;
+  EXPECT_EQ(sweep::parse_array_tasks("12_3").job_id, "12");
+  EXPECT_EQ(sweep::parse_array_tasks("12_3").tasks, V({3}));
+  EXPECT_EQ(sweep::parse_array_tasks("12_[1-3]").tasks, V({1, 2, 3}));
+  EXPECT_EQ(sweep::parse_array_tasks("12_[0,2-3,7]").tasks, V({0, 2, 3, 7}));
+  EXPECT_EQ(sweep::parse_array_tasks("4_[1-3%1]").tasks, V({1, 2, 3}));
+  EXPECT_EQ(sweep::parse_array_tasks("4_[5]").job_id, "4");
+  for (const char* other : {"12", "12.batch", "_3", "12_", "12_x", "12_[]", "12_[3-1]", "12_[1-", "12_[1-3%]",
+                            "12_[1-3]x", "a_1", "12_[1,,2]", "12_[0-99999999]", "12_3.extern"})
+    EXPECT_TRUE(sweep::parse_array_tasks(other).tasks.empty()) << other;
 }
 
 TEST(Sweep, PresetInTheGridReplacesTheBasePreset) {

@@ -131,11 +131,15 @@ std::vector<SubmittedJob> submitted_jobs(const Manifest& m) {
   return jobs;
 }
 
-// "12_3" -> run id, over every submission of the sweep.
-std::map<std::string, std::string> task_runs(const std::vector<SubmittedJob>& jobs) {
-  std::map<std::string, std::string> out;
+// The runs a task name names, as (task "12_3", run id), over every submission of the sweep.
+std::vector<std::pair<std::string, std::string>> named_runs(const std::vector<SubmittedJob>& jobs,
+                                                            const std::string& name) {
+  const ArrayTasks t = parse_array_tasks(name);
+  std::vector<std::pair<std::string, std::string>> out;
   for (const SubmittedJob& job : jobs)
-    for (std::size_t i = 0; i < job.runs.size(); ++i) out[job.job_id + "_" + std::to_string(i)] = job.runs[i];
+    if (job.job_id == t.job_id)
+      for (const std::size_t i : t.tasks)
+        if (i < job.runs.size()) out.emplace_back(job.job_id + "_" + std::to_string(i), job.runs[i]);
   return out;
 }
 
@@ -244,19 +248,11 @@ std::string batch_script(const Manifest& m, const std::string& edac_binary, cons
 SlurmPlan plan_slurm(const Manifest& m, const std::string& edac_binary, int max_parallel) {
   SlurmPlan plan;
   const auto jobs = submitted_jobs(m);
-  const auto runs_of_task = task_runs(jobs);
   std::map<std::string, std::string> queued;  // run id -> task
-  const auto tasks = queued_tasks(jobs, /*required=*/true);
-  for (const auto& [task, state] : tasks)
-    if (const auto it = runs_of_task.find(task); active_state(state) && it != runs_of_task.end())
-      queued[it->second] = task + " " + state;
-  // An array's tasks that have not started are listed as "12_[1-3]" by some squeue versions
-  // even with -r; such a job's runs all count as queued.
-  for (const auto& [task, state] : tasks)
-    if (task.find('[') != std::string::npos && active_state(state))
-      for (const SubmittedJob& j : jobs)
-        if (task.rfind(j.job_id + "_", 0) == 0)
-          for (const std::string& id : j.runs) queued.emplace(id, task + " " + state);
+  // Some squeue versions list an array's tasks that have not started as "12_[1-3]" even with -r.
+  for (const auto& [name, state] : queued_tasks(jobs, /*required=*/true))
+    if (active_state(state))
+      for (const auto& [task, run] : named_runs(jobs, name)) queued[run] = task + " " + state;
   for (const ManifestRun& run : m.runs) {
     const RunPlan p = plan_run(run);
     if (!needs_training(p.action)) {
@@ -315,8 +311,9 @@ std::map<std::string, std::string> slurm_states(const Manifest& m) {
   std::map<std::string, std::string> out;
   const auto jobs = submitted_jobs(m);
   if (jobs.empty()) return out;
-  const auto runs_of_task = task_runs(jobs);
-  // sacct first (accounting, when the cluster keeps it), then squeue, which is current.
+  // sacct first (accounting, when the cluster keeps it; it fails where there is none), then
+  // squeue, which is current. sacct shows a requeued task's newest run, and an array's tasks
+  // that never started as one line ("12_[2-3]").
   if (on_path("sacct")) {
     std::string ids;
     for (const SubmittedJob& j : jobs) ids += (ids.empty() ? "" : ",") + j.job_id;
@@ -326,21 +323,49 @@ std::map<std::string, std::string> slurm_states(const Manifest& m) {
       for (std::string line; std::getline(in, line);) {
         const std::size_t bar = line.find('|');
         if (bar == std::string::npos) continue;
-        const std::string task = line.substr(0, bar);
-        if (const auto it = runs_of_task.find(task); it != runs_of_task.end())
-          out[it->second] = trimmed(line.substr(bar + 1)) + " " + task;
+        std::string state = trimmed(line.substr(bar + 1));
+        state = state.substr(0, state.find(' '));  // "CANCELLED by 1000": the state alone
+        for (const auto& [task, run] : named_runs(jobs, line.substr(0, bar))) out[run] = state + " " + task;
       }
     }
   }
-  for (const auto& [task, state] : queued_tasks(jobs, /*required=*/false)) {
-    if (const auto it = runs_of_task.find(task); it != runs_of_task.end()) {
-      out[it->second] = state + " " + task;
-    } else if (task.find('[') != std::string::npos) {
-      for (const SubmittedJob& j : jobs)
-        if (task.rfind(j.job_id + "_", 0) == 0)
-          for (const std::string& id : j.runs) out[id] = state + " " + task;
+  for (const auto& [name, state] : queued_tasks(jobs, /*required=*/false))
+    for (const auto& [task, run] : named_runs(jobs, name)) out[run] = state + " " + task;
+  return out;
+}
+
+ArrayTasks parse_array_tasks(const std::string& name) {
+  ArrayTasks out;
+  const std::size_t underscore = name.find('_');
+  if (underscore == 0 || underscore == std::string::npos) return out;
+  const std::string job = name.substr(0, underscore), rest = name.substr(underscore + 1);
+  auto digits = [](const std::string& s) {
+    return !s.empty() && s.size() <= 9 && std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); });
+  };
+  if (!digits(job)) return out;
+  std::vector<std::size_t> tasks;
+  if (digits(rest)) {
+    tasks.push_back(std::stoul(rest));
+  } else {
+    if (rest.size() < 3 || rest.front() != '[' || rest.back() != ']') return out;
+    std::string list = rest.substr(1, rest.size() - 2);
+    if (const std::size_t limit = list.find('%'); limit != std::string::npos) {
+      if (!digits(list.substr(limit + 1))) return out;
+      list.resize(limit);
     }
+    std::stringstream in(list);
+    for (std::string item; std::getline(in, item, ',');) {
+      const std::size_t dash = item.find('-');
+      const std::string first = item.substr(0, dash), last = dash == std::string::npos ? first : item.substr(dash + 1);
+      if (!digits(first) || !digits(last)) return out;
+      const std::size_t a = std::stoul(first), b = std::stoul(last);
+      if (b < a || b - a > 1000000) return out;  // an array is at most MaxArraySize (a million) tasks
+      for (std::size_t i = a; i <= b; ++i) tasks.push_back(i);
+    }
+    if (tasks.empty()) return out;
   }
+  out.job_id = job;
+  out.tasks = std::move(tasks);
   return out;
 }
 

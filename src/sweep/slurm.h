@@ -42,8 +42,18 @@ void test_with_sbatch(const SlurmPlan& plan);
 // returns its id. Throws with sbatch's output when it fails (nothing is recorded then).
 std::string submit_slurm(const Manifest& m, const SlurmPlan& plan);
 
-// The newest Slurm state of each run this sweep submitted, from squeue (queued, running) and
-// sacct where accounting is enabled: run id -> "PENDING 12_3", "RUNNING 12_3", "COMPLETED 12_3".
+// An array task as squeue and sacct name it: "12_3", or tasks not started yet, "12_[1-3,5%2]"
+// (%2: the array's limit on tasks at once). Empty `tasks` for any other name (a job that is not
+// an array, text that is not a task name).
+struct ArrayTasks {
+  std::string job_id;
+  std::vector<std::size_t> tasks;
+};
+ArrayTasks parse_array_tasks(const std::string& name);
+
+// The newest Slurm state of each run this sweep submitted, from sacct where the cluster keeps
+// accounting (ended jobs too, after squeue has forgotten them), then squeue (queued, running):
+// run id -> "PENDING 12_3", "RUNNING 12_3", "COMPLETED 12_3", "CANCELLED 12_3".
 std::map<std::string, std::string> slurm_states(const Manifest& m);
 
 // scancel of this sweep's jobs still queued or running. Returns the job ids cancelled.
