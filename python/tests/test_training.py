@@ -99,6 +99,27 @@ def test_keyboard_interrupt_checkpoints_and_resumes_exactly(work, config, cli_ru
     assert_same_run(cli_run, run_dir, interrupted=True)
 
 
+def test_every_epoch_is_in_the_files_when_it_ends(work, config):
+    """What edac sweep status, the dashboard and TensorBoard read: each epoch's rows are in the
+    files as soon as the epoch ends, not only at the next checkpoint."""
+    run_dir = work / "visible"
+    seen = []
+
+    def look(row):
+        with open(run_dir / "metrics.jsonl") as f:
+            rows = [json.loads(line) for line in f]
+        with open(run_dir / "metrics.csv") as f:
+            csv_rows = f.read().splitlines()[1:]
+        with open(run_dir / "timing.jsonl") as f:
+            timing = [json.loads(line) for line in f]
+        seen.append((rows[-1] == row, len(rows), len(csv_rows), timing[-1]["epoch"], os.path.getsize(events)))
+
+    events = run_dir / "events.out.tfevents.edac"
+    edac.train(dict(config, checkpoint_every=100), run_dir=str(run_dir), overwrite=True, callback=look)
+    assert [s[:4] for s in seen] == [(True, e, e, e) for e in range(1, EPOCHS + 1)]
+    assert all(a[4] < b[4] for a, b in zip(seen, seen[1:]))  # the event file grows every epoch
+
+
 def test_callback_false_stops_and_errors_propagate(work, config):
     result = edac.train(config, run_dir=str(work / "stopped"), overwrite=True, callback=lambda row: row["epoch"] < 2)
     assert result["status"] == "interrupted" and result["epochs"] == 2

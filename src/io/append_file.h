@@ -50,6 +50,11 @@ class AppendFile {
     if (std::fwrite(text.data(), 1, text.size(), file_) != text.size())
       throw Error("cannot write '" + path_ + "': " + std::strerror(errno));
   }
+  // Hands the rows written so far to the OS, so that readers (edac sweep status, the dashboard)
+  // see them now; sync() also makes them durable, at checkpoints.
+  void flush() {
+    if (std::fflush(file_) != 0) throw Error("cannot write '" + path_ + "': " + std::strerror(errno));
+  }
   long long sync() {
     if (std::fflush(file_) != 0 || ::fsync(fileno(file_)) != 0)
       throw Error("cannot write '" + path_ + "': " + std::strerror(errno));

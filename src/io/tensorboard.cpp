@@ -113,6 +113,10 @@ void EventWriter::scalar(const std::string& name, long long step, double value, 
   record(e);
 }
 
+void EventWriter::flush() {
+  if (std::fflush(file_) != 0) throw Error("cannot write TensorBoard file '" + path_ + "': " + std::strerror(errno));
+}
+
 long long EventWriter::sync() {
   if (std::fflush(file_) != 0 || ::fsync(fileno(file_)) != 0)
     throw Error("cannot write TensorBoard file '" + path_ + "': " + std::strerror(errno));

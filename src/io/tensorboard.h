@@ -21,6 +21,8 @@ class EventWriter {
   EventWriter& operator=(const EventWriter&) = delete;
 
   void scalar(const std::string& tag, long long step, double value, double wall_time);
+  // Hands the events written so far to the OS (TensorBoard and the dashboard read them as they come).
+  void flush();
   // Flushes and fsyncs; returns the file's size.
   long long sync();
   const std::string& path() const { return path_; }

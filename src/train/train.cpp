@@ -298,6 +298,12 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
     events.scalar("perf/updates_per_s", updates, rate, now_epoch_s);
     timing.write(nlohmann::json{{"epoch", s.epoch}, {"updates", updates}, {"updates_per_s", rate}, {"wall_s", wall}}.dump() +
                  "\n");
+    // Every epoch's rows are visible at once (status, dashboard, TensorBoard); the checkpoint
+    // records how far they are durable, and a resume cuts them back to that.
+    metrics_jsonl.flush();
+    metrics_csv.flush();
+    timing.flush();
+    events.flush();
 
     std::string text = "epoch " + std::to_string(s.epoch) + "/" + std::to_string(c.num_epochs) + "  " +
                        std::to_string(updates) + " updates  " + format_number(std::round(rate * 10) / 10) + " upd/s";
