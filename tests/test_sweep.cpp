@@ -103,7 +103,7 @@ TEST(Sweep, SlurmArrayTaskNames) {
   EXPECT_EQ(sweep::parse_array_tasks("4_[1-3%1]").tasks, V({1, 2, 3}));
   EXPECT_EQ(sweep::parse_array_tasks("4_[5]").job_id, "4");
   for (const char* other : {"12", "12.batch", "_3", "12_", "12_x", "12_[]", "12_[3-1]", "12_[1-", "12_[1-3%]",
-                            "12_[1-3]x", "a_1", "12_[1,,2]", "12_[0-99999999]", "12_3.extern"})
+                            "12_[1-3]x", "a_1", "12_[1,,2]", "12_[0-99999999]", "12_[0-3000000,0-3000000]", "12_3.extern"})
     EXPECT_TRUE(sweep::parse_array_tasks(other).tasks.empty()) << other;
 }
 

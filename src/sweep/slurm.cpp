@@ -359,7 +359,8 @@ ArrayTasks parse_array_tasks(const std::string& name) {
       const std::string first = item.substr(0, dash), last = dash == std::string::npos ? first : item.substr(dash + 1);
       if (!digits(first) || !digits(last)) return out;
       const std::size_t a = std::stoul(first), b = std::stoul(last);
-      if (b < a || b - a > 1000000) return out;  // an array is at most MaxArraySize (a million) tasks
+      // An array has at most MaxArraySize tasks (Slurm's ceiling: 4 000 001).
+      if (b < a || b - a + tasks.size() > 4000001) return out;
       for (std::size_t i = a; i <= b; ++i) tasks.push_back(i);
     }
     if (tasks.empty()) return out;
