@@ -4,7 +4,8 @@ time must end with the same bytes as an uninterrupted run with the same seed: ev
 checkpoint, medium/expert, the replay buffer file and the training log (less its wall times).
 A finished run extended with --resume --steps must equal a run of that length from the start.
 Bad resumes (no state, a corrupt state, a changed option, fewer steps) must be refused with a
-clear error and leave the run untouched.
+clear error and leave the run untouched. The same holds in --precision bf16, which the run
+records and keeps.
 
 Usage: collect_resume_test.py EDAC WORK
 The kill delays are random (the seed is printed so a failure can be replayed with
@@ -125,6 +126,37 @@ def main():
                    stdout=subprocess.DEVNULL)
     same_run(reference, extended, "extended from 3500 steps")
     print("OK: a finished run extended with --resume --steps equals the longer run")
+
+    check_bf16(edac, work, reference, rng)
+
+
+def check_bf16(edac, work, fp32_reference, rng):
+    """--precision bf16: recorded and kept by the run, its updates really in bf16 (its policies
+    differ from fp32's), and stopped-and-resumed equal to uninterrupted, as in fp32."""
+    args = [*ARGS, "--precision", "bf16", "--steps", "3500"]
+    reference = os.path.join(work, "bf16_reference")
+    proc = subprocess.run([edac, "collect", "train", *args, "--out", reference], capture_output=True, text=True)
+    if proc.returncode != 0:
+        # A CPU without AVX512_BF16 or AMX: the refusal must say so, before anything is trained.
+        if "this CPU has no bf16 matrix unit" not in proc.stderr or os.path.exists(os.path.join(reference, "policies")):
+            fail(f"--precision bf16 failed: {proc.stderr}")
+        print("bf16: this CPU has none; refused clearly: " + proc.stderr.strip())
+        return
+    with open(os.path.join(reference, "collect.json")) as f:
+        if json.load(f).get("precision") != "bf16":
+            fail("collect.json does not record precision bf16")
+    policy = os.path.join("policies", "step_000002000.safetensors")
+    if read(os.path.join(reference, policy)) == read(os.path.join(fp32_reference, policy)):
+        fail("--precision bf16 trained the same policy as fp32: the flag did not reach the updates")
+    stopped = os.path.join(work, "bf16_stopped")
+    duration = json.load(open(os.path.join(reference, "collect.json")))["seconds"]
+    kills = stop_and_resume([edac, "collect", "train", *args, "--out", stopped, "--overwrite"],
+                            [edac, "collect", "train", "--resume", stopped],
+                            lambda: os.path.exists(os.path.join(stopped, "state.safetensors")), rng,
+                            max(0.2, duration * 0.6), lambda sig, out: None, stops=3)
+    same_run(reference, stopped, "bf16, stopped and resumed")
+    refused(edac, ["--resume", stopped, "--precision", "fp32"], "--precision cannot be changed", stopped)
+    print(f"OK: bf16 recorded, unlike fp32's policies, and after {kills} stops equal to the uninterrupted run")
 
 
 if __name__ == "__main__":

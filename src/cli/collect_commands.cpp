@@ -10,6 +10,7 @@
 #include "collect/collect.h"
 #include "core/error.h"
 #include "env/environment.h"
+#include "nn/gemm.h"
 
 namespace edac::cli {
 namespace {
@@ -17,6 +18,7 @@ namespace {
 struct CollectTrainArgs {
   collect::CollectTrainOptions options;
   std::string hidden = "256,256";
+  std::string precision = "fp32";
   std::string resume;
   double medium_return = 0, expert_return = 0;
   // Given-or-not is what matters for these, so they are kept to ask count().
@@ -99,6 +101,7 @@ int run_collect_train(const CollectTrainArgs& a) {
   if (a.out->count() == 0) throw Error("collect train: --out is required");
   collect::CollectTrainOptions options = a.options;
   options.hidden = parse_int_list(a.hidden, "--hidden");
+  options.precision = nn::parse_precision(a.precision);
   take_stop_signals_on_own_thread();
   return report_collect_train(collect::collect_train(options, targets_of(a), print_checkpoint, collect_stop_requested),
                               options.out_dir);
@@ -127,7 +130,9 @@ void add_collect_train(CLI::App& collect_cmd, Commands& out) {
       cmd->add_option("--state-every", o.state_every, "Steps between saved states for --resume (at the next episode end)")->capture_default_str()->check(positive()),
       cmd->add_option("--eval-episodes", o.eval_episodes, "Episodes per evaluation")->capture_default_str()->check(positive()),
       cmd->add_option("--dataset-rows", o.select_dataset_rows, "Rows of the datasets by which the final choice of medium and expert is made (collect select --dataset-rows)")->capture_default_str()->check(CLI::Range(std::int64_t{2}, std::int64_t{1} << 40)),
-      cmd->add_option("--hidden", a->hidden, "Hidden sizes of actor and critics")->capture_default_str()};
+      cmd->add_option("--hidden", a->hidden, "Hidden sizes of actor and critics")->capture_default_str(),
+      cmd->add_option("--precision", a->precision, "GEMM inputs of the SAC updates: fp32 or bf16 (about 2x faster where the CPU has AVX512_BF16 or AMX)")
+          ->capture_default_str()->check(CLI::IsMember({"fp32", "bf16"}))};
   // Their defaults depend on the env, so only given values replace them.
   a->medium_return_option = cmd->add_option("--medium-return", a->medium_return, kMediumReturnHelp);
   a->expert_return_option = cmd->add_option("--expert-return", a->expert_return, kExpertReturnHelp);

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "nn/actor.h"
+#include "nn/gemm.h"
 
 namespace edac::collect {
 
@@ -50,6 +51,9 @@ struct CollectTrainOptions {
   int eval_episodes = 5;
   std::int64_t select_dataset_rows = 1000000;  // SelectOptions::dataset_rows of the choice at the end
   std::vector<int> hidden = {256, 256};
+  // Of the SAC updates' GEMM inputs (nn/gemm.h; docs/datasets.md#bf16): fixed for the run, as
+  // it changes every result; evaluation, selection and the datasets run in fp32 either way.
+  nn::Precision precision = nn::Precision::fp32;
   int threads = 0;
   bool overwrite = false;
 };

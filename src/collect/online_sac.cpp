@@ -88,7 +88,8 @@ nlohmann::json options_json(const CollectTrainOptions& o) {
           {"state_every", o.state_every},
           {"eval_episodes", o.eval_episodes},
           {"select_dataset_rows", o.select_dataset_rows},
-          {"hidden", o.hidden}};
+          {"hidden", o.hidden},
+          {"precision", nn::to_string(o.precision)}};
 }
 
 algo::SacNConfig learner_config(const CollectTrainOptions& o, const env::EnvSpec& spec) {
@@ -100,6 +101,7 @@ algo::SacNConfig learner_config(const CollectTrainOptions& o, const env::EnvSpec
   config.critic_hidden = config.actor_hidden = o.hidden;
   config.batch_size = o.batch_size;
   config.seed = o.seed;
+  config.precision = o.precision;
   return config;
 }
 
@@ -279,6 +281,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, const SelectTargets
                          {"steps", o.steps},
                          {"seed", o.seed},
                          {"hidden", o.hidden},
+                         {"precision", nn::to_string(o.precision)},
                          {"buffer_size", o.buffer_size},
                          {"seconds", result.seconds}};
   SelectOptions select;
@@ -341,6 +344,7 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const SelectTarge
                                  const std::function<bool()>& stop_requested) {
   check_train_options(o);
   require(!o.out_dir.empty(), "--out is required");
+  nn::require_precision_supported(o.precision);
   const env::EnvSpec spec = env::env_spec(o.env);
   const fs::path dir(o.out_dir);
   prepare_output(dir, true, o.overwrite);
@@ -391,10 +395,14 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
     o.eval_episodes = j.at("eval_episodes").get<int>();
     o.select_dataset_rows = j.value("select_dataset_rows", std::int64_t{1000000});  // states from before the option
     o.hidden = j.at("hidden").get<std::vector<int>>();
+    o.precision = nn::parse_precision(j.value("precision", std::string("fp32")));  // states from before the option
     // ("medium_return" in states before select_policies was a threshold of training; unused.)
   } catch (const nlohmann::json::exception&) {
     throw Error(path + ": metadata 'run.options' is malformed");
+  } catch (const Error& e) {
+    throw Error(path + ": metadata 'run.options': " + e.what());
   }
+  nn::require_precision_supported(o.precision);
   o.out_dir = run_dir;
   if (fs::exists(dir / "collect.json")) {
     // Extending re-runs from the last state (an episode end), so a smaller --steps would overwrite the
