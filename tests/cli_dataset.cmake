@@ -121,7 +121,8 @@ endif()
 # edac collect train → edac eval on its actor file; collect dataset with the shipped policy.
 file(REMOVE_RECURSE ${WORK}/run)
 execute_process(COMMAND ${EDAC} collect train hopper --steps 700 --start-steps 500 --checkpoint-every 700
-                        --eval-episodes 1 --hidden 16,16 --out ${WORK}/run RESULT_VARIABLE rc ERROR_VARIABLE err)
+                        --eval-episodes 1 --hidden 16,16 --dataset-rows 2000 --out ${WORK}/run
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "collect train failed: ${err}")
 endif()

@@ -209,7 +209,7 @@ def main():
     def collect(folder, steps, *extra):
         return [edac, "collect", "train", "halfcheetah", "--steps", str(steps), "--seed", "3", "--threads", "1",
                 "--start-steps", "300", "--checkpoint-every", "500", "--state-every", "500", "--eval-episodes", "1",
-                "--hidden", "16,16", "--out", folder, *extra]
+                "--hidden", "16,16", "--dataset-rows", "2000", "--out", folder, *extra]
 
     collect_reference = os.path.join(work, "collect-reference")
     subprocess.run(collect(collect_reference, 3000), check=True, stdout=subprocess.DEVNULL)
