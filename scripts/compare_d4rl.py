@@ -3,10 +3,13 @@
 same env and kind, as published (data/d4rl-v2-datasets.json, with sources), through
 `edac dataset info --compare-d4rl --json`.
 
-    scripts/compare_d4rl.py DATA_DIR [--out docs/d4rl-comparison.md]
+    scripts/compare_d4rl.py DATA_DIR [--out docs/d4rl-comparison.md] [--keep-missing]
 
 DATA_DIR holds the files as `edac train` looks them up (<env>-<kind>.hdf5 or D4RL's
-<env>_<kind>-v2.hdf5); a dataset not made yet gets a row saying so.
+<env>_<kind>-v2.hdf5); a dataset not made yet gets a row saying so. --out replaces only the
+table of an existing file, so the text written around it stays. --keep-missing keeps that
+table's row for a dataset DATA_DIR lacks: the replay kinds can only be made again by re-running
+their `collect train` run, and a row measured from a file made earlier stays true of it.
 """
 import argparse
 import json
@@ -38,7 +41,14 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("data_dir")
     parser.add_argument("--out")
+    parser.add_argument("--keep-missing", action="store_true")
     args = parser.parse_args()
+    if args.keep_missing and not (args.out and os.path.exists(args.out)):
+        sys.exit("compare_d4rl.py: --keep-missing needs an existing --out file to keep rows from")
+    before = []
+    if args.out and os.path.exists(args.out):
+        with open(args.out) as f:
+            before = f.read().splitlines()
     lines = ["| dataset | rows | episodes | mean length | terminal share | mean return | min / max return "
              "| normalised |", "|---|---|---|---|---|---|---|---|"]
     for env in ENVS:
@@ -46,7 +56,11 @@ def main():
             name = f"{env}-{kind}-v2"
             path = find(args.data_dir, env, kind)
             if not path:
-                lines.append(f"| {name} | (not made yet) ||||||| ")
+                kept = [line for line in before if line.startswith(f"| {name} |")] if args.keep_missing else []
+                if kept and "(not made yet)" not in kept[0]:
+                    lines.append(kept[0])
+                else:
+                    lines.append(f"| {name} | (not made yet) ||||||| ")
                 continue
             info = json.loads(subprocess.run([EDAC, "dataset", "info", path, "--json"], check=True,
                                              capture_output=True, text=True).stdout)
@@ -64,12 +78,20 @@ def main():
                 f"| {cell(*get('normalized_score'), 1)} |")
     table = "\n".join(lines) + "\n"
     if args.out:
-        with open(args.out, "w") as f:
-            f.write("# Our datasets beside D4RL's\n\n"
+        start = next((i for i, line in enumerate(before) if line.startswith("| dataset |")), None)
+        if start is None:
+            text = ("# Our datasets beside D4RL's\n\n"
                     "Each cell is ours / D4RL's v2 file as published (`data/d4rl-v2-datasets.json`, where every "
                     "number names its source; – where none gives it). Episodes: every terminal or timeout ends "
                     "one, a partial last one counted. Written by `scripts/compare_d4rl.py`; "
                     "`edac dataset info FILE --compare-d4rl` shows one file with its sources.\n\n" + table)
+        else:
+            end = start
+            while end < len(before) and before[end].startswith("|"):
+                end += 1
+            text = "\n".join(before[:start]) + "\n" + table + "".join(line + "\n" for line in before[end:])
+        with open(args.out, "w") as f:
+            f.write(text)
     sys.stdout.write(table)
 
 

@@ -116,7 +116,7 @@ void add_bench_update(CLI::App& bench, Commands& out) {
   cmd->add_option("--order", o.order, "Update order: official or corl")->capture_default_str();
   cmd->add_option("--seed", o.seed, "Seed")->capture_default_str();
   cmd->add_option("--precision", o.precision, "GEMM inputs: fp32 or bf16")->capture_default_str()
-      ->check(CLI::IsMember({"fp32", "bf16"}));
+      ->check(precision_choice());
   cmd->add_flag("--json", a->json, "Print one JSON object");
   cmd->footer(
       "GFLOP/s uses the learner's model FLOP count of one update: 2 x the multiply-adds of every\n"
@@ -182,7 +182,7 @@ void add_bench_gemm(CLI::App& bench, Commands& out) {
   cmd->add_option("--threads", o.threads, "Threads (0 = all cores)")->capture_default_str()->check(non_negative());
   cmd->add_option("--seconds", o.seconds, "Timed seconds")->capture_default_str()->check(positive());
   cmd->add_option("--precision", o.precision, "GEMM inputs: fp32 or bf16")->capture_default_str()
-      ->check(CLI::IsMember({"fp32", "bf16"}));
+      ->check(precision_choice());
   cmd->add_flag("--json", a->json, "Print one JSON object");
   out.push_back({cmd, [a] { return run_bench_gemm(*a); }});
 }

@@ -132,7 +132,7 @@ void add_collect_train(CLI::App& collect_cmd, Commands& out) {
       cmd->add_option("--dataset-rows", o.select_dataset_rows, "Rows of the datasets by which the final choice of medium and expert is made (collect select --dataset-rows)")->capture_default_str()->check(CLI::Range(std::int64_t{2}, std::int64_t{1} << 40)),
       cmd->add_option("--hidden", a->hidden, "Hidden sizes of actor and critics")->capture_default_str(),
       cmd->add_option("--precision", a->precision, "GEMM inputs of the SAC updates: fp32 or bf16 (about 2x faster where the CPU has AVX512_BF16 or AMX)")
-          ->capture_default_str()->check(CLI::IsMember({"fp32", "bf16"}))};
+          ->capture_default_str()->check(precision_choice())};
   // Their defaults depend on the env, so only given values replace them.
   a->medium_return_option = cmd->add_option("--medium-return", a->medium_return, kMediumReturnHelp);
   a->expert_return_option = cmd->add_option("--expert-return", a->expert_return, kExpertReturnHelp);

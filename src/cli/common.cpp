@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/number_text.h"
+#include "nn/gemm.h"
 #include "train/train.h"
 
 namespace edac::cli {
@@ -29,6 +30,10 @@ CLI::Validator sign_check(bool zero_allowed) {
 
 CLI::Validator positive() { return sign_check(false); }
 CLI::Validator non_negative() { return sign_check(true); }
+
+CLI::Validator precision_choice() {
+  return CLI::IsMember(std::vector<std::string>{nn::to_string(nn::Precision::fp32), nn::to_string(nn::Precision::bf16)});
+}
 
 std::vector<int> parse_int_list(const std::string& text, const std::string& flag) {
   std::vector<int> values;

@@ -12,6 +12,9 @@ namespace edac::cli {
 CLI::Validator positive();
 CLI::Validator non_negative();
 
+// The names --precision takes: those nn::parse_precision reads (fp32, bf16).
+CLI::Validator precision_choice();
+
 // "256,256" -> {256, 256}; throws edac::Error naming `flag` unless every item is a positive int.
 std::vector<int> parse_int_list(const std::string& text, const std::string& flag);
 
