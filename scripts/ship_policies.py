@@ -73,6 +73,7 @@ def entry_from_run(run, kind, seconds_note):
     c = selection[kind]
     return {"env": summary["env"], "kind": kind, "step": c["step"], "seed": summary["seed"],
             "run_steps": summary["steps"], "hours": summary["seconds"] / 3600, "machine": seconds_note,
+            "precision": summary.get("precision", "fp32"),
             "data_return": c["data_return"], "data_episodes": c["episodes"],
             "data_normalized": c["normalized_score"], "target_return": c["target_return"],
             "target_normalized": c["target_normalized_score"], "within": c["within_tolerance"]}
@@ -105,7 +106,9 @@ def write_readme(entries):
                 "|---|---|---|---|---|---|---|---|---|---|---|\n")
         for e in sorted(entries, key=lambda e: (e["env"], KINDS.index(e["kind"]))):
             steps = e["run_steps"] if e["run_steps"] is not None else e["step"]
-            run = f"`edac collect train {e['env']} --steps {steps} --seed {e['seed']} --out DIR`"
+            precision = e.get("precision", "fp32")  # rows from before the option were fp32
+            run = (f"`edac collect train {e['env']} --steps {steps} --seed {e['seed']}"
+                   + (f" --precision {precision}" if precision != "fp32" else "") + " --out DIR`")
             if e["hours"] is not None:
                 run += f", {e['hours']:.1f} h"
             f.write(f"| {e['env']} | {e['kind']} | {e['step']} | {run} | {e['machine']} "
