@@ -43,7 +43,26 @@ def _render_settings(render_mode, width, height):
     return render_mode, int(width), int(height)
 
 
-class Env(_edac._Env):
+class _EnvBasics:
+    """What Gymnasium code calls on any env and edac's need not act on: unwrapped (no wrappers
+    here), close (the engine frees its state with the object) and the context manager."""
+
+    @property
+    def unwrapped(self):
+        return self
+
+    def close(self):
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+
+class Env(_EnvBasics, _edac._Env):
     """HalfCheetah, Hopper or Walker2d with gym v2's rules (D4RL's -v2 environments).
 
     reset(*, seed=None, options=None) -> (obs, info); step(action) -> (obs, reward, terminated,
@@ -74,28 +93,14 @@ class Env(_edac._Env):
         return self._render(self.width, self.height)
 
     @property
-    def unwrapped(self):
-        return self
-
-    @property
     def np_random(self):
         return self.action_space.np_random
-
-    def close(self):
-        pass
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
 
     def __repr__(self):
         return f"<edac.Env {self.spec.id}>"
 
 
-class VectorEnv(_edac._VectorEnv):
+class VectorEnv(_EnvBasics, _edac._VectorEnv):
     """num_envs copies stepped together on worker threads with the GIL released.
 
     reset(*, seed=None, options=None) -> (obs (n, obs_dim), info), seed an int S (copy i gets
@@ -128,20 +133,6 @@ class VectorEnv(_edac._VectorEnv):
             raise _edac.Error(f"render() needs a vector env made with render_mode='rgb_array': "
                               f"edac.make_vec({self.spec.id!r}, {self.num_envs}, render_mode='rgb_array')")
         return self._render(self.width, self.height)
-
-    @property
-    def unwrapped(self):
-        return self
-
-    def close(self):
-        pass
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False
 
     def __repr__(self):
         return f"<edac.VectorEnv {self.spec.id} x{self.num_envs}>"

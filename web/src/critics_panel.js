@@ -3,6 +3,7 @@
 // Elfving's k for this N, and the dataset's action marked.
 import * as Inputs from "@observablehq/inputs";
 import * as Plot from "@observablehq/plot";
+import {whenCheckpointRunsChange} from "./checkpoint_runs.js";
 import {elfvingShift} from "./min_critics_figure.js";
 
 function panelFigure(data) {
@@ -33,16 +34,7 @@ function panelFigure(data) {
 export function startCriticsPanel(getRuns) {
   const controls = document.getElementById("critics-panel-controls");
   const target = document.getElementById("critics-panel");
-  let built = "";
-  return function update() {
-    const runs = getRuns().filter((r) => r.checkpoints && r.checkpoints.length > 0);
-    const key = JSON.stringify(runs.map((r) => [r.id, r.checkpoints]));
-    if (key === built) return;
-    built = key;
-    if (runs.length === 0) {
-      controls.replaceChildren(Object.assign(document.createElement("p"), {className: "note", textContent: "No run has a checkpoint yet."}));
-      return;
-    }
+  return whenCheckpointRunsChange(getRuns, controls, (runs) => {
     const run = Inputs.select(runs, {label: "run", format: (r) => r.id});
     run.id = "critics-run";
     const row = Inputs.number({label: "dataset row", value: 0, step: 1, min: 0});
@@ -64,5 +56,5 @@ export function startCriticsPanel(getRuns) {
     }]]);
     go.id = "critics-go";
     controls.replaceChildren(run, row, dim, go);
-  };
+  });
 }

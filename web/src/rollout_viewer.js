@@ -4,6 +4,7 @@
 // reward and the critic ensemble's min / mean / max Q along the trajectory.
 import * as Inputs from "@observablehq/inputs";
 import * as Plot from "@observablehq/plot";
+import {whenCheckpointRunsChange} from "./checkpoint_runs.js";
 import {poseFigure} from "./pose_figure.js";
 
 // The side view of frame t, in the pose figure's shape.
@@ -106,16 +107,7 @@ export function startRolloutViewer(getRuns) {
     draw();
   }
 
-  let built = "";
-  return function update() {
-    const runs = getRuns().filter((r) => r.checkpoints && r.checkpoints.length > 0);
-    const key = JSON.stringify(runs.map((r) => [r.id, r.checkpoints]));
-    if (key === built) return;
-    built = key;
-    if (runs.length === 0) {
-      controls.replaceChildren(Object.assign(document.createElement("p"), {className: "note", textContent: "No run has a checkpoint yet."}));
-      return;
-    }
+  return whenCheckpointRunsChange(getRuns, controls, (runs) => {
     const run = Inputs.select(runs, {label: "run", format: (r) => r.id});
     run.id = "rollout-run";
     const checkpointBox = document.createElement("span");
@@ -132,5 +124,5 @@ export function startRolloutViewer(getRuns) {
     const go = Inputs.button([["roll out", () => load(run.value.id, checkpoint.value, seed.value)]]);
     go.id = "rollout-go";
     controls.replaceChildren(run, checkpointBox, seed, go);
-  };
+  });
 }
