@@ -119,6 +119,9 @@ add_library(edac_engine STATIC
   src/algo/bc.cpp
   src/algo/cql.cpp
   src/data/d4rl.cpp
+  src/data/hdf5_support.cpp
+  src/data/hdf5_reader.cpp
+  src/data/hdf5_storage_checks.cpp
   src/data/transitions.cpp
   src/data/minari.cpp
   src/data/dataset.cpp

@@ -16,7 +16,7 @@
 #include <string>
 
 #include "core/error.h"
-#include "data/hdf5_reader.h"
+#include "data/hdf5_support.h"
 #include "data/minari.h"
 
 namespace edac::data {
