@@ -3,7 +3,8 @@
 - bad sweep files are refused with the file, line, cell and key, before anything is written;
 - Ctrl-C (SIGINT to the sweep) checkpoints every running run, and the same command resumes
   them: metrics and final weights bit-identical to an uninterrupted sweep; a finished sweep
-  trains nothing; edac sweep cancel stops a running pool the same way;
+  trains nothing; edac sweep cancel stops a running pool the same way; after SIGKILL to the
+  sweep and its runs, the same command resumes them from their checkpoints, bit-identical;
 - edac report's tables hold the runs' own last / best scores (mean ± std over seeds) beside the
   paper's, and its figure data the seeds' curves.
 
@@ -153,6 +154,46 @@ def main():
     if "0 of 4 runs to train" not in again:
         fail("a finished sweep trained again:\n" + again)
     print(f"Ctrl-C: {len(running)} runs stopped, resumed, bit-identical; the finished sweep trains nothing")
+
+    # SIGKILL to the sweep and its runs (an OOM kill, a lost machine): nothing is written at the
+    # kill, each run's summary.json still says "running", and the same command resumes them.
+    # Runs long enough (40 epochs) to be killed in the middle, with their own uninterrupted reference.
+    long_spec = write(os.path.join(work, "long.yaml"), "name: localkill\n" + sweep_fixture.tiny_base(dataset, epochs=40) +
+                      "grid:\n  train_seed: [0, 1]\n")
+    long_reference = os.path.join(work, "long-reference")
+    run([edac, "sweep", long_spec, "--jobs", "2", "--dir", long_reference])
+    killed = os.path.join(work, "killed")
+    proc = subprocess.Popen([edac, "sweep", long_spec, "--jobs", "2", "--dir", killed], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    running = wait_running_with_checkpoints(edac, killed, 2, proc)
+    deadline = time.monotonic() + 60
+    while not all(os.path.exists(os.path.join(killed, "runs", i, "summary.json")) for i in running):
+        if time.monotonic() > deadline:
+            fail("the runs wrote no summary.json at their evaluations")
+        time.sleep(0.05)
+    pids = [r["pid"] for i, r in statuses(edac, killed).items() if i in running]  # the lock holders
+    proc.kill()
+    for pid in pids:
+        os.kill(pid, signal.SIGKILL)
+    proc.communicate(timeout=60)
+    deadline = time.monotonic() + 30
+    while any(r["state"] == "running" for r in statuses(edac, killed).values()):
+        if time.monotonic() > deadline:
+            fail("a run still holds its lock after SIGKILL")
+        time.sleep(0.05)
+    rows = statuses(edac, killed)
+    for i in running:
+        if rows[i]["state"] != "interrupted":
+            fail(f"{i} is {rows[i]['state']} after SIGKILL, not interrupted: {rows[i]}")
+    resumed = run([edac, "sweep", long_spec, "--jobs", "2", "--dir", killed])
+    if resumed.stdout.count("] resume ") < len(running):
+        fail("the re-run did not resume the killed runs:\n" + resumed.stdout)
+    for run_id, row in statuses(edac, killed).items():
+        a, b = os.path.join(long_reference, "runs", run_id), os.path.join(killed, "runs", run_id)
+        if row["state"] != "finished" or \
+           open(os.path.join(a, "metrics.jsonl"), "rb").read() != open(os.path.join(b, "metrics.jsonl"), "rb").read():
+            fail(f"{run_id} ({row['state']}): not finished as the uninterrupted sweep after SIGKILL and a re-run")
+    print(f"SIGKILL: {len(running)} runs killed, resumed, bit-identical")
 
     # edac sweep cancel: the pool gets SIGINT, its runs checkpoint.
     cancelled = os.path.join(work, "cancelled")

@@ -109,6 +109,16 @@ TEST(RunStatus, StoppedKilledAndFailedRunsAreToldApart) {
     EXPECT_EQ(train::read_run_status(run.dir).reason, "killed: metrics past summary.json");
   }
   {
+    // Killed hard between two evaluations: the summary of the last evaluation says "running".
+    const RunDir run("killed_while_running");
+    run.epochs(3, 0.0);
+    run.summary("running", 200);
+    const train::RunStatus s = train::read_run_status(run.dir);
+    EXPECT_EQ(s.state, train::RunState::interrupted);
+    EXPECT_EQ(s.reason, "killed while running");
+    EXPECT_EQ(s.updates_done, 300);
+  }
+  {
     const RunDir run("failed");
     run.epochs(1, 0.0);
     run.summary("failed", 130);

@@ -112,8 +112,9 @@ void read_progress(const fs::path& dir, RunStatus& s) {
   }
 }
 
-// summary.json's status, which a run writes when it stops; a run killed (SIGKILL, a lost node)
-// wrote none, or left the one of an earlier stop.
+// summary.json's status, which a run writes at every evaluation ("running") and when it stops;
+// a run killed (SIGKILL, an OOM kill, a lost node) left "running", the status of an earlier
+// stop, or none.
 void read_summary(const fs::path& dir, RunStatus& s) {
   const fs::path path = dir / "summary.json";
   if (!fs::exists(path)) {
@@ -144,6 +145,9 @@ void read_summary(const fs::path& dir, RunStatus& s) {
   } else if (name == "finished" || name == "interrupted") {
     s.state = RunState::interrupted;
     s.reason = "killed: metrics past summary.json";
+  } else if (name == "running") {  // and no process holds its lock
+    s.state = RunState::interrupted;
+    s.reason = "killed while running";
   } else {
     s.state = RunState::unreadable;
     s.reason = path.string() + ": unknown status '" + name + "'";
