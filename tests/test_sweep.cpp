@@ -73,6 +73,19 @@ TEST(Sweep, RunIdComesFromTheConfigOnly) {
   EXPECT_NE(here.cells[0].id, here.cells[1].id);
 }
 
+TEST(Sweep, StepCountsResolveWithEachCellsUpdatesPerEpoch) {
+  // max_timesteps in the base, num_updates_on_epoch in the grid: every cell trains 1500 updates.
+  const auto spec = sweep::load_sweep(write_sweep("steps",
+                                                  "preset: cql/halfcheetah-medium\n"
+                                                  "base: {max_timesteps: 1500, eval_freq: 1500}\n"
+                                                  "grid: {num_updates_on_epoch: [500, 1500]}\n"));
+  ASSERT_EQ(spec.cells.size(), 2u);
+  EXPECT_EQ(spec.cells[0].config.num_epochs, 3);
+  EXPECT_EQ(spec.cells[0].config.eval_every, 3);
+  EXPECT_EQ(spec.cells[1].config.num_epochs, 1);
+  EXPECT_EQ(spec.cells[1].config.eval_every, 1);
+}
+
 TEST(Sweep, SlurmTimeAndMemoryForms) {
   EXPECT_EQ(sweep::parse_time_minutes("90", "t"), 90);
   EXPECT_EQ(sweep::parse_time_minutes("30:00", "t"), 30);

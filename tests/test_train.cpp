@@ -20,6 +20,7 @@
 #include "io/run_lock.h"
 #include "io/tensorboard.h"
 #include "train/config.h"
+#include "train/resolve.h"
 
 namespace edac {
 namespace {
@@ -235,13 +236,32 @@ TEST(TrainConfig, ValidationPointsAtWhereTheValueWasSet) {
   EXPECT_EQ(invalid("algorithm: td3\n", {}), "my.yaml:1:12: algorithm = 'td3' must be edac, sac-n, cql or bc");
   // CORL's step counts become epochs, which must fit.
   EXPECT_EQ(invalid("max_timesteps: 1e15\n", {}),
-            "my.yaml: max_timesteps (1000000000000000) is more than 1e9 epochs of 1000 updates");
+            "my.yaml:1:16: max_timesteps (1000000000000000) is more than 1e9 epochs of 1000 updates");
   // A combination names the key it reports, with its own origin; an unset key is marked as the default.
   EXPECT_EQ(invalid("algorithm: sac-n\n", {{"eta", "2"}}),
             "--eta: eta = 2.0 must be 0 for sac-n (SAC-N is EDAC with eta = 0); use algorithm edac for eta > 0");
   EXPECT_EQ(invalid("temperature: learned-with-floor\n", {}),
             "config: alpha_min = 0.0 (the default) must be > 0 with temperature learned-with-floor");
   EXPECT_EQ(invalid("reduction: softmin-0\n", {}).rfind("my.yaml:1:12: reduction: ", 0), 0u);
+}
+
+TEST(TrainConfig, StepCountsUseTheFinalUpdatesPerEpochWhateverTheOrderOfTheKeys) {
+  auto resolved = [](const std::vector<std::pair<std::string, std::string>>& overrides) {
+    return train::resolve_new_run({"cql/halfcheetah-medium", "", overrides}).config;
+  };
+  for (const TrainConfig& c :
+       {resolved({{"max_timesteps", "1000000"}, {"eval_freq", "5000"}, {"num_updates_on_epoch", "500"}}),
+        resolved({{"num_updates_on_epoch", "500"}, {"max_timesteps", "1000000"}, {"eval_freq", "5000"}})}) {
+    EXPECT_EQ(c.num_epochs, 2000);  // 1M updates, whichever key came first
+    EXPECT_EQ(c.eval_every, 10);
+  }
+  // A later num_epochs replaces an earlier max_timesteps, and the other way round.
+  EXPECT_EQ(resolved({{"max_timesteps", "1000000"}, {"num_epochs", "7"}}).num_epochs, 7);
+  EXPECT_EQ(resolved({{"num_epochs", "7"}, {"max_timesteps", "1000000"}}).num_epochs, 1000);
+  // 1500 updates are 3 epochs of 500: not refused as no multiple of the default 1000.
+  EXPECT_EQ(resolved({{"max_timesteps", "1500"}, {"num_updates_on_epoch", "500"}}).num_epochs, 3);
+  EXPECT_EQ(error_of([&] { resolved({{"max_timesteps", "1500"}}); }),
+            "--max_timesteps: max_timesteps (1500) must be a multiple of num_updates_on_epoch (1000)");
 }
 
 TEST(TrainConfig, OverridesAcceptBothSpellingsAndBooleanFlags) {

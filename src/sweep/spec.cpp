@@ -58,8 +58,9 @@ void check_key(const std::string& key, const Placed& value, const std::string& c
     throw Error(value.where + ": " + context + ": run_dir is chosen by the sweep (SWEEP_DIR/runs/<id>); remove it");
   train::TrainConfig scratch;
   std::vector<std::string> notes;
+  train::StepCounts steps;  // resolved with the whole cell's keys, not against a blank config
   try {
-    train::apply_override(scratch, key, value.text, notes);
+    train::apply_override(scratch, key, value.text, notes, nullptr, &steps);
   } catch (const Error& e) {
     throw Error(value.where + ": " + context + " key '" + printable(key) + "': " + e.what());
   }

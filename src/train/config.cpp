@@ -155,19 +155,17 @@ std::vector<std::string> all_key_names() {
   return names;
 }
 
-// Pending CORL step-count keys (max_timesteps, eval_freq), resolved once all keys are read.
-struct StepKeys {
-  std::optional<long long> max_timesteps, eval_freq;
-};
-
 void apply_key(TrainConfig& c, std::string key, const std::string& text, bool is_null, const std::string& where,
-               std::vector<std::string>& notes, StepKeys& steps, ConfigOrigins* origins) {
+               std::vector<std::string>& notes, StepCounts& steps, ConfigOrigins* origins) {
   std::replace(key.begin(), key.end(), '-', '_');
   if (auto a = aliases().find(key); a != aliases().end()) key = a->second;
   for (const auto& o : options()) {
     if (key != o.name) continue;
     set_field(c, o, text, is_null, where);
     if (origins) (*origins)[key] = where;
+    // A later num_epochs / eval_every replaces an earlier max_timesteps / eval_freq.
+    if (key == "num_epochs") steps.max_timesteps.reset();
+    if (key == "eval_every") steps.eval_freq.reset();
     return;
   }
   if (auto i = ignored().find(key); i != ignored().end()) {
@@ -203,8 +201,8 @@ void apply_key(TrainConfig& c, std::string key, const std::string& text, bool is
     long long v = 0;
     if (is_null || !parse_integer(text, v) || v < 1)
       throw Error(where + ": " + key + ": expected a positive integer, got '" + text + "'");
-    if (key == "max_timesteps") steps.max_timesteps = v;
-    else if (key == "eval_freq") steps.eval_freq = v;
+    if (key == "max_timesteps") steps.max_timesteps = {v, where};
+    else if (key == "eval_freq") steps.eval_freq = {v, where};
     else if (v != 1000) throw Error(where + ": max_traj_len: only 1000 (the envs' episode length) is supported");
     return;
   }
@@ -217,12 +215,17 @@ void apply_key(TrainConfig& c, std::string key, const std::string& text, bool is
               " (edac train --help lists every key)");
 }
 
-// CORL's CQL/BC count steps, not epochs: max_timesteps and eval_freq become epochs of
-// num_updates_on_epoch updates.
-void resolve_steps(TrainConfig& c, const StepKeys& steps, const std::string& where) {
+std::string at(const std::string& source, const YAML::Mark& mark) {
+  return source + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
+}
+
+}  // namespace
+
+void resolve_step_counts(TrainConfig& c, const StepCounts& steps, ConfigOrigins* origins) {
   const long long per_epoch = c.num_updates_on_epoch;
   if (per_epoch < 1) return;  // validate() reports it
-  auto epochs = [&](const char* key, long long updates) {
+  auto epochs = [&](const char* key, const StepCounts::Count& count) {
+    const auto [updates, where] = count;
     if (updates % per_epoch != 0)
       throw Error(where + ": " + key + " (" + std::to_string(updates) + ") must be a multiple of num_updates_on_epoch (" +
                   std::to_string(per_epoch) + ")");
@@ -231,15 +234,15 @@ void resolve_steps(TrainConfig& c, const StepKeys& steps, const std::string& whe
                   std::to_string(per_epoch) + " updates");
     return static_cast<int>(updates / per_epoch);
   };
-  if (steps.max_timesteps) c.num_epochs = epochs("max_timesteps", *steps.max_timesteps);
-  if (steps.eval_freq) c.eval_every = epochs("eval_freq", *steps.eval_freq);
+  if (steps.max_timesteps) {
+    c.num_epochs = epochs("max_timesteps", *steps.max_timesteps);
+    if (origins) (*origins)["num_epochs"] = steps.max_timesteps->second;
+  }
+  if (steps.eval_freq) {
+    c.eval_every = epochs("eval_freq", *steps.eval_freq);
+    if (origins) (*origins)["eval_every"] = steps.eval_freq->second;
+  }
 }
-
-std::string at(const std::string& source, const YAML::Mark& mark) {
-  return source + ":" + std::to_string(mark.line + 1) + ":" + std::to_string(mark.column + 1);
-}
-
-}  // namespace
 
 std::string type_name(OptionType type) {
   switch (type) {
@@ -260,7 +263,7 @@ std::vector<OptionInfo> train_options() {
 }
 
 void apply_yaml(TrainConfig& config, const std::string& text, const std::string& source,
-                std::vector<std::string>& notes, ConfigOrigins* origins) {
+                std::vector<std::string>& notes, ConfigOrigins* origins, StepCounts* pending) {
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -273,7 +276,8 @@ void apply_yaml(TrainConfig& config, const std::string& text, const std::string&
   }
   if (root.IsNull()) return;  // an empty file changes nothing
   if (!root.IsMap()) throw Error(at(source, root.Mark()) + ": a config file must be a mapping of key: value");
-  StepKeys steps;
+  StepCounts own;
+  StepCounts& steps = pending ? *pending : own;
   std::map<std::string, YAML::Mark> seen;
   for (const auto& item : root) {
     const YAML::Node& key = item.first;
@@ -287,23 +291,24 @@ void apply_yaml(TrainConfig& config, const std::string& text, const std::string&
     apply_key(config, name, value.IsNull() ? std::string() : value.Scalar(), value.IsNull(), at(source, value.Mark()),
               notes, steps, origins);
   }
-  resolve_steps(config, steps, source);
+  if (!pending) resolve_step_counts(config, steps, origins);
 }
 
 void apply_yaml_file(TrainConfig& config, const std::string& path, std::vector<std::string>& notes,
-                     ConfigOrigins* origins) {
+                     ConfigOrigins* origins, StepCounts* pending) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot read config file '" + path + "'");
   std::ostringstream text;
   text << in.rdbuf();
-  apply_yaml(config, text.str(), path, notes, origins);
+  apply_yaml(config, text.str(), path, notes, origins, pending);
 }
 
 void apply_override(TrainConfig& config, const std::string& key, const std::string& value,
-                    std::vector<std::string>& notes, ConfigOrigins* origins) {
-  StepKeys steps;
+                    std::vector<std::string>& notes, ConfigOrigins* origins, StepCounts* pending) {
+  StepCounts own;
+  StepCounts& steps = pending ? *pending : own;
   apply_key(config, key, value, false, "--" + key, notes, steps, origins);
-  resolve_steps(config, steps, "--" + key);
+  if (!pending) resolve_step_counts(config, steps, origins);
 }
 
 std::vector<std::pair<std::string, std::string>> parse_override_args(const std::vector<std::string>& args) {

@@ -64,17 +64,30 @@ std::string type_name(OptionType type);
 // so that validate() points at the line or flag to fix. Keys left at their defaults are absent.
 using ConfigOrigins = std::map<std::string, std::string>;
 
+// CORL's step-count keys, max_timesteps and eval_freq (in updates), with where each was set.
+// They mean num_epochs and eval_every in epochs of the final num_updates_on_epoch, whichever
+// source sets that, so a config built from several sources (preset, file, overrides, a sweep's
+// cells) collects them here and resolves them once, after the last source. A later num_epochs
+// or eval_every replaces an earlier max_timesteps or eval_freq, as a later key replaces any other.
+struct StepCounts {
+  using Count = std::pair<long long, std::string>;  // updates, where set
+  std::optional<Count> max_timesteps, eval_freq;
+};
+void resolve_step_counts(TrainConfig& config, const StepCounts& steps, ConfigOrigins* origins = nullptr);
+
 // Applies `text` (YAML) to `config`; `source` names it in errors ("configs/x.yaml",
 // "preset edac/hopper-medium"). Errors carry the line and column. `notes` collects messages
 // about accepted-but-unused keys; `origins`, if given, records where each key was set.
+// Step counts go to `pending` when given (resolved by the caller), else resolve at once.
 void apply_yaml(TrainConfig& config, const std::string& text, const std::string& source,
-                std::vector<std::string>& notes, ConfigOrigins* origins = nullptr);
+                std::vector<std::string>& notes, ConfigOrigins* origins = nullptr, StepCounts* pending = nullptr);
 void apply_yaml_file(TrainConfig& config, const std::string& path, std::vector<std::string>& notes,
-                     ConfigOrigins* origins = nullptr);
+                     ConfigOrigins* origins = nullptr, StepCounts* pending = nullptr);
 
 // One override: key (config name; dashes read as underscores) and its value text.
 void apply_override(TrainConfig& config, const std::string& key, const std::string& value,
-                    std::vector<std::string>& notes, ConfigOrigins* origins = nullptr);
+                    std::vector<std::string>& notes, ConfigOrigins* origins = nullptr,
+                    StepCounts* pending = nullptr);
 
 // Splits `--key value` / `--key=value` arguments into (key, value) pairs; a boolean key with no
 // value means true. Throws edac::Error naming a malformed argument.
