@@ -176,6 +176,7 @@ add_library(edac_engine STATIC
   src/sweep/status.cpp
   src/sweep/report.cpp
   src/sweep/figure_data.cpp
+  src/sweep/report_cells.cpp
 )
 target_include_directories(edac_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(edac_engine SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
@@ -250,6 +251,7 @@ add_executable(edac_tests
   tests/test_act_hardening.cpp
   tests/test_safetensors_hardening.cpp
   tests/test_sweep.cpp
+  tests/test_report.cpp
   tests/test_thread_pool.cpp
 )
 target_compile_options(edac_tests PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})

@@ -223,7 +223,7 @@ def main():
             fail(f"report cell {algorithm}: {cell}")
         for key, values in (("last", lasts), ("best", bests)):
             if abs(float(cell[key + "_mean"]) - statistics.mean(values)) > 1e-4 or \
-               abs(float(cell[key + "_std"]) - statistics.stdev(values)) > 1e-4:
+               abs(float(cell[key + "_std"]) - statistics.pstdev(values)) > 1e-4:
                 fail(f"report {algorithm} {key}: {cell[key + '_mean']} ± {cell[key + '_std']}, runs say {values}")
     md = open(os.path.join(report, "report.md")).read()
     if "65.9 ± 0.6" not in md or "67.7 ± 1.0" not in md:

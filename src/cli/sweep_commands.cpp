@@ -266,7 +266,7 @@ void add_sweep_commands(CLI::App& root, Commands& out) {
   CLI::App* report = root.add_subcommand("report", "Tables of normalised scores (and figure data) from sweeps or runs");
   report->add_option("inputs", r->inputs, "Sweep directories and/or run directories")->required();
   report->add_option("--out", r->out, "Output directory (default report)");
-  report->add_option("--group-by", r->group_by, "Config key of the columns (default: the algorithm, or what varies)");
+  report->add_option("--group-by", r->group_by, "Config keys of the columns, comma-separated (default: the fewest keys that leave only seeds apart in a cell)");
   report->add_option("--format", r->formats, "Comma-separated: md, csv, html (default all)");
   report->add_option("--last-k", r->last_k, "The mean of the last K evaluations (default 5)")->check(CLI::Range(1, 100000));
   out.push_back({report, [r] { return run_report(*r); }});

@@ -58,7 +58,7 @@ MeanStd mean_std(const std::vector<double>& values) {
   double sq = 0;
   for (double v : values)
     if (std::isfinite(v)) sq += (v - s.mean) * (v - s.mean);
-  s.std = s.n > 1 ? std::sqrt(sq / (s.n - 1)) : 0.0;
+  s.std = std::sqrt(sq / s.n);
   return s;
 }
 

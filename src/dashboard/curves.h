@@ -32,8 +32,9 @@ std::vector<std::string> metric_names(const IndexedRun& run);
 // The config keys a run can be grouped by: every key of its config.yaml.
 std::vector<std::string> group_keys(const IndexedRun& run);
 
-// Mean and sample standard deviation (divisor n - 1; 0 for one value) of the finite values,
-// and how many there were (mean and std NAN for none).
+// Mean and standard deviation of the finite values, and how many there were (mean and std NAN
+// for none). The std is the population one (divisor n; 0 for one value), as CORL's np.std,
+// so that ours read on the same scale as the published ± beside them.
 struct MeanStd {
   double mean = NAN, std = NAN;
   int n = 0;

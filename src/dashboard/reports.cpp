@@ -106,7 +106,8 @@ nlohmann::json figures_of(const nlohmann::json& report, const nlohmann::json& cu
     }
     const std::string key = is_text(s, "group_by") ? s["group_by"].get<std::string>() : std::string();
     const auto ids = run_ids.find({task, group});
-    groups[task].push_back({{"name", key.empty() ? group : key + "=" + group},
+    const std::string name = is_text(s, "name") ? s["name"].get<std::string>() : key.empty() ? group : key + "=" + group;
+    groups[task].push_back({{"name", name},
                             {"runs", ids == run_ids.end() ? nlohmann::json::array() : ids->second},
                             {"points", points}});
   }

@@ -2,6 +2,7 @@
 // edac plot) to draw: learning curves per group with mean ± std across seeds, and the final
 // score against N, eta and batch size. Also the statistics and CSV helpers reports share.
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <set>
 
@@ -25,9 +26,10 @@ std::string csv_number(double v) {
   return b;
 }
 
-void write_figure_data(const std::vector<RunRow>& rows, const std::string& key,
+void write_figure_data(const std::vector<RunRow>& rows, const GroupBy& group_by,
                        const std::function<void(const std::string&, const std::string&)>& write,
                        const std::function<void(const std::string&, const nlohmann::json&)>& draw) {
+  const std::string key = group_by.text();
   std::map<std::pair<std::string, std::string>, std::vector<const RunRow*>> groups;
   std::set<std::string> tasks;
   for (const RunRow& r : rows) {
@@ -49,7 +51,11 @@ void write_figure_data(const std::vector<RunRow>& rows, const std::string& key,
                     std::to_string(p["update"].get<long long>()) + "," + csv_number(mean) + "," + csv_number(std) + "," +
                     std::to_string(p["n"].get<int>()) + "\n";
     }
-    curves.push_back({{"task", k.first}, {"group_by", key}, {"group", k.second}, {"points", points}});
+    curves.push_back({{"task", k.first},
+                      {"group_by", key},
+                      {"group", k.second},
+                      {"name", group_by.figure_name(k.second)},
+                      {"points", points}});
   }
   // Each task's figure, in the plotting path's own format.
   for (const std::string& task : tasks) {
@@ -62,45 +68,64 @@ void write_figure_data(const std::vector<RunRow>& rows, const std::string& key,
         ids.push_back(r->status.dir);
         algorithms.insert(r->status.config.algorithm);
       }
-      groups_json.push_back({{"name", key + "=" + c["group"].get<std::string>()}, {"runs", ids}, {"points", c["points"]}});
+      groups_json.push_back({{"name", c["name"]}, {"runs", ids}, {"points", c["points"]}});
     }
     draw("curves-" + task + ".svg", {{"metric", "normalized_score"},
                                      {"group_by", key},
                                      {"groups", groups_json},
                                      {"references", dashboard::published_references(task, algorithms)}});
   }
-  // Final score against each of num_critics, eta and batch_size that varies within a task,
-  // one series per algorithm.
+  // Final score against each of num_critics, eta and batch_size that varies within a task: one
+  // series per algorithm and values of the other method keys that vary there (an N ablation
+  // run at two etas is two series, not one pooled over eta), x in numeric order.
   nlohmann::json versus = nlohmann::json::array();
-  std::string versus_csv = "task,x_key,x,algorithm,last_mean,last_std,best_mean,best_std,n\n";
+  std::string versus_csv = "task,x_key,x,series,algorithm,last_mean,last_std,best_mean,best_std,n\n";
   for (const std::string x_key : {"num_critics", "eta", "batch_size"}) {
     for (const std::string& task : tasks) {
-      std::map<std::string, std::map<std::string, std::vector<const RunRow*>>> series;  // algorithm -> x -> runs
-      std::set<std::string> xs;
+      std::vector<const RunRow*> of_task;
+      std::map<std::string, std::set<std::string>> values;
       for (const RunRow& r : rows) {
-        if (r.task != task) continue;
-        const auto it = r.status.config_values.find(x_key);
-        if (it == r.status.config_values.end()) continue;
-        series[r.status.config.algorithm][it->second].push_back(&r);
-        xs.insert(it->second);
+        if (r.task != task || !r.status.config_values.count(x_key)) continue;
+        of_task.push_back(&r);
+        for (const auto& [k, v] : r.status.config_values) values[k].insert(v);
       }
-      if (xs.size() < 2) continue;
-      for (const auto& [alg, by_x] : series) {
+      if (values[x_key].size() < 2) continue;
+      std::vector<std::string> others;  // the other method keys that vary within the task
+      for (const auto& [k, v] : values)
+        if (k != x_key && k != "algorithm" && describes_method(k) && v.size() > 1) others.push_back(k);
+      struct Series {
+        std::string algorithm;
+        std::map<std::string, std::vector<const RunRow*>, decltype(&value_less)> by_x{value_less};
+      };
+      std::map<std::string, Series> series;  // name -> its points' runs
+      for (const RunRow* r : of_task) {
+        std::string name = r->status.config.algorithm;
+        for (const std::string& k : others) name += " " + k + "=" + r->status.config_values.at(k);
+        Series& s = series[name];
+        s.algorithm = r->status.config.algorithm;
+        s.by_x[r->status.config_values.at(x_key)].push_back(r);
+      }
+      for (const auto& [name, s] : series) {
         nlohmann::json points = nlohmann::json::array();
-        for (const auto& [x, runs] : by_x) {
+        for (const auto& [x, runs] : s.by_x) {
           std::vector<double> last, best;
           for (const RunRow* r : runs) {
             last.push_back(r->status.last_score);
             best.push_back(r->status.best_score);
           }
           const Stat l = stat_of(last), b = stat_of(best);
-          points.push_back({{"x", x}, {"last_mean", number(l.mean)}, {"last_std", number(l.std)},
-                            {"best_mean", number(b.mean)}, {"best_std", number(b.std)}, {"n", l.n}});
-          versus_csv += csv_field(task) + "," + x_key + "," + csv_field(x) + "," + csv_field(alg) + "," +
-                        csv_number(l.mean) + "," + csv_number(l.std) + "," + csv_number(b.mean) + "," +
-                        csv_number(b.std) + "," + std::to_string(l.n) + "\n";
+          char* end = nullptr;
+          const double x_number = std::strtod(x.c_str(), &end);
+          points.push_back({{"x", *end == 0 && !x.empty() ? nlohmann::json(x_number) : nlohmann::json(x)},
+                            {"last_mean", number(l.mean)}, {"last_std", number(l.n > 1 ? l.std : NAN)},
+                            {"best_mean", number(b.mean)}, {"best_std", number(b.n > 1 ? b.std : NAN)}, {"n", l.n}});
+          versus_csv += csv_field(task) + "," + x_key + "," + csv_field(x) + "," + csv_field(name) + "," +
+                        csv_field(s.algorithm) + "," + csv_number(l.mean) + "," + csv_number(l.n > 1 ? l.std : NAN) +
+                        "," + csv_number(b.mean) + "," + csv_number(b.n > 1 ? b.std : NAN) + "," +
+                        std::to_string(l.n) + "\n";
         }
-        versus.push_back({{"task", task}, {"x_key", x_key}, {"algorithm", alg}, {"points", points}});
+        versus.push_back({{"task", task}, {"x_key", x_key}, {"series", name}, {"algorithm", s.algorithm},
+                          {"points", points}});
       }
     }
   }

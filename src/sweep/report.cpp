@@ -14,6 +14,7 @@
 #include "dashboard/figure.h"
 #include "data/published_scores.h"
 #include "io/safetensors.h"
+#include "sweep/report_cells.h"
 #include "sweep/report_data.h"
 #include "sweep/sweep_dir.h"
 #include "train/run_status.h"
@@ -49,36 +50,10 @@ std::string short_count(long long n) {
 
 
 
-// Keys that say nothing about the method: where, how fast, which seed.
-bool descriptive(const std::string& key) {
-  static const std::set<std::string> skip{"run_dir", "dataset", "data_dir", "threads", "eval_envs", "progress",
-                                          "train_seed", "env_name", "keep_checkpoints", "checkpoint_every",
-                                          "eval_seed", "num_epochs"};
-  return !skip.count(key);
-}
-
-std::string default_group_key(const std::vector<train::RunStatus>& runs) {
-  std::map<std::string, std::set<std::string>> values;
-  for (const auto& r : runs)
-    for (const auto& [k, v] : r.config_values) values[k].insert(v);
-  if (values["algorithm"].size() > 1) return "algorithm";
-  for (const auto& [k, v] : values)
-    if (v.size() > 1 && descriptive(k)) return k;
-  return "algorithm";
-}
-
-struct Group {
-  std::vector<const RunRow*> runs;
-  Stat last, best, last_k;
-  double wall_s = NAN;
-  long long min_updates = 0, max_updates = 0;
-};
-
-std::string cell_text(const Stat& s, const Group& g) {
-  std::string t = plus_minus(s.mean, s.std);
-  std::string updates = short_count(g.min_updates);
-  if (g.max_updates != g.min_updates) updates += "–" + short_count(g.max_updates);
-  return t + " (" + std::to_string(s.n) + (s.n == 1 ? " seed, " : " seeds, ") + updates + ")";
+// "27.1 ± 1.1 (2 seeds, 500k)"; one seed has no ±.
+std::string cell_text(const Stat& s, const ReportCell& c) {
+  return plus_minus(s.mean, s.std) + " (" + std::to_string(s.n) + (s.n == 1 ? " seed, " : " seeds, ") +
+         short_count(c.at_updates) + ")";
 }
 
 std::string html_escape(const std::string& s) {
@@ -94,7 +69,7 @@ std::string html_escape(const std::string& s) {
 
 // A markdown table (header and rows of cells) also kept as cells for HTML.
 struct Table {
-  std::string title, note;
+  std::string id, title, note;  // id: "last", "best", "last_k", "wall" (report.json, the dashboard)
   std::vector<std::string> header;
   std::vector<std::vector<std::string>> rows;
   std::string markdown() const {
@@ -181,21 +156,14 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
     }
   }
   if (statuses.empty()) throw Error("no run with an evaluation among " + join(inputs));
-  const std::string key = o.group_by.empty() ? default_group_key(statuses) : o.group_by;
-  for (const auto& s : statuses)
-    if (!s.config_values.count(key)) {
-      std::vector<std::string> keys;
-      for (const auto& [k, v] : s.config_values) keys.push_back(k);
-      std::string message = "--group-by: '" + printable(key) + "' is not a config key of " + s.dir;
-      if (const std::string near = nearest(key, keys); !near.empty()) message += "; did you mean '" + near + "'?";
-      throw Error(message);
-    }
+  const GroupBy group_by = group_by_of(o.group_by, statuses);
+  const std::string key = group_by.text();
 
   std::vector<RunRow> rows;
   for (auto& s : statuses) {
     RunRow r;
     r.task = data::published_task(s.config.env_name);
-    r.group = s.config_values.at(key);
+    r.group = group_by.value_of(s);
     std::vector<double> tail;
     for (std::size_t i = s.curve.size() > static_cast<std::size_t>(o.last_k) ? s.curve.size() - o.last_k : 0;
          i < s.curve.size(); ++i)
@@ -204,83 +172,32 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
     r.status = std::move(s);
     rows.push_back(std::move(r));
   }
-  std::set<std::string> tasks_set, groups_set, algorithms;
-  std::map<std::pair<std::string, std::string>, Group> groups;
-  for (const RunRow& r : rows) {
-    tasks_set.insert(r.task);
-    groups_set.insert(r.group);
-    algorithms.insert(r.status.config.algorithm);
-    groups[{r.task, r.group}].runs.push_back(&r);
-  }
-  // Numbers sort as numbers ("2" before "10").
-  auto by_value = [](const std::string& a, const std::string& b) {
-    char* ea = nullptr;
-    char* eb = nullptr;
-    const double da = std::strtod(a.c_str(), &ea), db = std::strtod(b.c_str(), &eb);
-    if (!a.empty() && !b.empty() && *ea == 0 && *eb == 0) return da < db;
-    return a < b;
-  };
-  std::vector<std::string> tasks(tasks_set.begin(), tasks_set.end());
-  std::vector<std::string> group_values(groups_set.begin(), groups_set.end());
-  std::sort(group_values.begin(), group_values.end(), by_value);
-  for (auto& [k, g] : groups) {
-    std::vector<double> last, best, lk, wall;
-    g.min_updates = g.runs.front()->status.updates_done;
-    g.max_updates = g.min_updates;
-    for (const RunRow* r : g.runs) {
-      last.push_back(r->status.last_score);
-      best.push_back(r->status.best_score);
-      lk.push_back(r->mean_last_k);
-      wall.push_back(r->status.wall_s);
-      g.min_updates = std::min(g.min_updates, r->status.updates_done);
-      g.max_updates = std::max(g.max_updates, r->status.updates_done);
-    }
-    // A cell is seeds of one method: say so when its runs differ in more than the seed, or
-    // repeat a seed (the same run reported twice, from two sweeps).
-    std::set<std::string> differing;
-    std::map<long long, int> seeds;
-    for (const RunRow* r : g.runs) {
-      ++seeds[r->status.config.train_seed];
-      for (const auto& [name, value] : r->status.config_values) {
-        if (!descriptive(name) || name == key) continue;
-        const auto first = g.runs.front()->status.config_values.find(name);
-        if (first == g.runs.front()->status.config_values.end() || first->second != value) differing.insert(name);
-      }
-    }
-    const std::string cell = k.first + " / " + key + " " + k.second;
-    if (!differing.empty())
-      notes.push_back(cell + ": its runs differ in " + join({differing.begin(), differing.end()}) +
-                      ", not only in the seed (--group-by another key to separate them)");
-    for (const auto& [seed, count] : seeds)
-      if (count > 1) notes.push_back(cell + ": train_seed " + std::to_string(seed) + " appears " + std::to_string(count) + " times");
-    g.last = stat_of(last);
-    g.best = stat_of(best);
-    g.last_k = stat_of(lk);
-    g.wall_s = stat_of(wall).mean;
-  }
-  // The published columns: per group when the groups are algorithms, else for the one algorithm.
-  const bool groups_are_algorithms = key == "algorithm";
-  auto published_for = [&](const std::string& group) -> std::string {
-    if (groups_are_algorithms) return group;
-    return algorithms.size() == 1 ? *algorithms.begin() : "";
-  };
+  const ReportCells table = make_cells(rows, group_by, o.last_k, notes);
+  const std::vector<std::string>& tasks = table.tasks;
+  const std::vector<std::string>& group_values = table.groups;
+  std::set<std::string> algorithms;
+  for (const RunRow& r : rows) algorithms.insert(r.status.config.algorithm);
+  // The published columns: beside each group's column when the groups are algorithms (or one
+  // of the keys is), else once at the end for the runs' one algorithm.
+  const bool beside_each =
+      std::find(group_by.keys.begin(), group_by.keys.end(), "algorithm") != group_by.keys.end();
+  const std::string single = !beside_each && algorithms.size() == 1 ? *algorithms.begin() : "";
+  auto published_for = [&](const std::string& group) { return beside_each ? table.algorithm_of(group) : single; };
 
   std::vector<Table> tables;
-  // Our columns, one per group; the published ones beside each algorithm's column when the
-  // groups are algorithms, else once at the end for the runs' one algorithm.
-  auto metric_table = [&](const std::string& title, const std::string& note, Stat Group::*field,
-                          const std::vector<std::string>& sources) {
+  // Our columns, one per group, with the published ones beside each or once at the end.
+  auto metric_table = [&](const std::string& id, const std::string& title, const std::string& note,
+                          Stat ReportCell::*field, const std::vector<std::string>& sources) {
     auto source_name = [](const std::string& src) {
       return std::string(src == "paper" ? " (paper)" : src == "corl_last" ? " (CORL last)" : " (CORL best)");
     };
-    Table t{title, note, {"task"}, {}};
+    Table t{id, title, note, {"task"}, {}};
     for (const std::string& g : group_values) {
-      t.header.push_back(groups_are_algorithms ? g : key + " " + g);
-      if (groups_are_algorithms)
-        for (const std::string& src : sources) t.header.push_back(g + source_name(src));
+      t.header.push_back(group_by.column(g));
+      if (beside_each)
+        for (const std::string& src : sources) t.header.push_back(group_by.column(g) + source_name(src));
     }
-    const std::string single = published_for("");
-    if (!groups_are_algorithms && !single.empty())
+    if (!single.empty())
       for (const std::string& src : sources) t.header.push_back(single + source_name(src));
     for (const std::string& task : tasks) {
       std::vector<std::string> row{task};
@@ -291,30 +208,32 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
         }
       };
       for (const std::string& g : group_values) {
-        const auto it = groups.find({task, g});
-        row.push_back(it == groups.end() ? "–" : cell_text(it->second.*field, it->second));
-        if (groups_are_algorithms) published(g);
+        const ReportCell* c = table.find(task, g);
+        row.push_back(c ? cell_text(c->*field, *c) : "–");
+        if (beside_each) published(published_for(g));
       }
-      if (!groups_are_algorithms && !single.empty()) published(single);
+      if (!single.empty()) published(single);
       t.rows.push_back(std::move(row));
     }
     tables.push_back(std::move(t));
   };
-  metric_table("Last: the final evaluation", "Normalised score, mean ± std over seeds (seeds, updates).", &Group::last,
-               {"paper", "corl_last"});
-  metric_table("Best: each seed's best evaluation", "As CORL's \"best\": the mean over seeds of each seed's best.",
-               &Group::best, {"corl_best"});
-  metric_table("Mean of the last " + std::to_string(o.last_k) + " evaluations",
+  metric_table("last", "Last: the final evaluation",
+               "Normalised score, mean ± std over seeds (population std, as CORL's), with the seeds and the updates "
+               "every seed is taken up to (the shortest seed's last evaluation).",
+               &ReportCell::last, {"paper", "corl_last"});
+  metric_table("best", "Best: each seed's best evaluation", "As CORL's \"best\": the mean over seeds of each seed's best.",
+               &ReportCell::best, {"corl_best"});
+  metric_table("last_k", "Mean of the last " + std::to_string(o.last_k) + " evaluations",
                "Each seed's mean of its last " + std::to_string(o.last_k) + " evaluations, then mean ± std over seeds.",
-               &Group::last_k, {});
+               &ReportCell::last_k, {});
   {
-    Table t{"Wall time", "Mean training time per run.", {"task"}, {}};
-    for (const std::string& g : group_values) t.header.push_back(key == "algorithm" ? g : key + " " + g);
+    Table t{"wall", "Wall time", "Mean training time per run.", {"task"}, {}};
+    for (const std::string& g : group_values) t.header.push_back(group_by.column(g));
     for (const std::string& task : tasks) {
       std::vector<std::string> row{task};
       for (const std::string& g : group_values) {
-        const auto it = groups.find({task, g});
-        const double w = it == groups.end() ? NAN : it->second.wall_s;
+        const ReportCell* c = table.find(task, g);
+        const double w = c ? c->wall_s : NAN;
         row.push_back(!std::isfinite(w) ? "–" : w >= 3600 ? fixed(w / 3600, 2) + " h" : fixed(w / 60, 1) + " min");
       }
       t.rows.push_back(std::move(row));
@@ -354,15 +273,15 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
     write("report.html", html);
   }
   if (formats.count("csv")) {
-    std::string cells = "task,group_by,group,seeds,min_updates,max_updates,last_mean,last_std,best_mean,best_std,"
+    std::string cells = "task,group_by,group,seeds,at_updates,max_updates,last_mean,last_std,best_mean,best_std,"
                         "last_k,last_k_mean,last_k_std,wall_s_mean,published_algorithm,paper_mean,paper_std,"
                         "corl_last_mean,corl_last_std,corl_best_mean,corl_best_std\n";
-    for (const auto& [k, g] : groups) {
-      const std::string alg = published_for(k.second);
-      const PublishedScore p = published_score("paper", alg, k.first), cl = published_score("corl_last", alg, k.first),
-                           cb = published_score("corl_best", alg, k.first);
-      cells += csv_field(k.first) + "," + csv_field(key) + "," + csv_field(k.second) + "," + std::to_string(g.last.n) +
-               "," + std::to_string(g.min_updates) + "," + std::to_string(g.max_updates) + "," + csv_number(g.last.mean) +
+    for (const ReportCell& g : table.cells) {
+      const std::string alg = published_for(g.group);
+      const PublishedScore p = published_score("paper", alg, g.task), cl = published_score("corl_last", alg, g.task),
+                           cb = published_score("corl_best", alg, g.task);
+      cells += csv_field(g.task) + "," + csv_field(key) + "," + csv_field(g.group) + "," + std::to_string(g.last.n) +
+               "," + std::to_string(g.at_updates) + "," + std::to_string(g.max_updates) + "," + csv_number(g.last.mean) +
                "," + csv_number(g.last.std) + "," + csv_number(g.best.mean) + "," + csv_number(g.best.std) + "," +
                std::to_string(o.last_k) + "," + csv_number(g.last_k.mean) + "," + csv_number(g.last_k.std) + "," +
                csv_number(g.wall_s) + "," + csv_field(alg) + "," + csv_number(p.mean) + "," + csv_number(p.std) + "," +
@@ -383,19 +302,19 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
   {
     nlohmann::json cells_json = nlohmann::json::array();
     auto stat_json = [](const Stat& st) { return nlohmann::json{{"mean", number(st.mean)}, {"std", number(st.std)}, {"n", st.n}}; };
-    for (const auto& [k, g] : groups) {
-      const std::string alg = published_for(k.second);
+    for (const ReportCell& g : table.cells) {
+      const std::string alg = published_for(g.group);
       nlohmann::json published = nlohmann::json::object();
       for (const char* src : {"paper", "corl_last", "corl_best"}) {
-        const PublishedScore p = published_score(src, alg, k.first);
+        const PublishedScore p = published_score(src, alg, g.task);
         published[src] = {{"mean", number(p.mean)}, {"std", number(p.std)}};
       }
-      cells_json.push_back({{"task", k.first},
-                            {"group", k.second},
+      cells_json.push_back({{"task", g.task},
+                            {"group", g.group},
                             {"last", stat_json(g.last)},
                             {"best", stat_json(g.best)},
                             {"last_k", stat_json(g.last_k)},
-                            {"min_updates", g.min_updates},
+                            {"at_updates", g.at_updates},
                             {"max_updates", g.max_updates},
                             {"wall_s", number(g.wall_s)},
                             {"published_algorithm", alg},
@@ -414,10 +333,15 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
                            {"best", number(r.status.best_score)},
                            {"last_k_mean", number(r.mean_last_k)},
                            {"wall_s", number(r.status.wall_s)}});
+    // The tables as report.md shows them, so that the dashboard's report page shows the same.
+    nlohmann::json tables_json = nlohmann::json::array();
+    for (const Table& t : tables)
+      tables_json.push_back({{"id", t.id}, {"title", t.title}, {"note", t.note}, {"header", t.header}, {"rows", t.rows}});
     write("report.json", nlohmann::json{{"kind", "edac-report"},
                                         {"inputs", inputs},
                                         {"group_by", key},
                                         {"last_k", o.last_k},
+                                        {"tables", tables_json},
                                         {"cells", cells_json},
                                         {"runs", runs_json},
                                         {"notes", notes}}
@@ -435,7 +359,7 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
       result.warnings.push_back(name + " not drawn: " + e.what());
     }
   };
-  write_figure_data(rows, key, write, draw);
+  write_figure_data(rows, group_by, write, draw);
   return result;
 }
 

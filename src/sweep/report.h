@@ -1,5 +1,5 @@
 // `edac report`: a sweep's (or any runs') normalised scores as CORL and the paper report them,
-// one row per task and one column per value of a config key (the algorithm by default):
+// one row per task and one column per value of the group-by keys (the algorithm by default):
 // "last" (the final evaluation), "best" (each seed's best), the mean of the last K
 // evaluations, each as mean ± std over seeds with the seeds and updates behind it, beside the
 // paper's and CORL's published numbers. It also writes the data of the figures (learning
@@ -14,7 +14,7 @@ namespace edac::sweep {
 
 struct ReportOptions {
   std::string out_dir = "report";
-  std::string group_by;          // a config key; empty: algorithm, or the one key that varies
+  std::string group_by;  // config keys, comma-separated; empty: the fewest that leave only seeds apart
   int last_k = 5;
   std::string formats = "md,csv,html";
 };

@@ -21,6 +21,23 @@ nlohmann::json number(double v);
 std::string csv_field(const std::string& s);
 std::string csv_number(double v);  // empty for NaN
 
+// The config keys that name a report's columns: one ("algorithm": columns "edac", "sac-n"), or
+// several ("alpha,temperature": columns "alpha=1.0 temperature=learned", ...).
+struct GroupBy {
+  std::vector<std::string> keys;
+  std::string text() const;                                  // "algorithm", "alpha,temperature"
+  std::string value_of(const train::RunStatus& run) const;   // "edac", "alpha=1.0 temperature=learned"
+  std::string column(const std::string& value) const;        // "edac", "eta 1.0", "alpha=1.0 temperature=learned"
+  std::string figure_name(const std::string& value) const;   // "algorithm=edac", "alpha=1.0 temperature=learned"
+  bool is_algorithm() const { return keys.size() == 1 && keys[0] == "algorithm"; }
+};
+
+// Keys that say nothing about the method: where, how fast, how long, which seed.
+bool describes_method(const std::string& key);
+
+// a < b with numbers compared as numbers ("2" before "10") and text as text.
+bool value_less(const std::string& a, const std::string& b);
+
 // One run in a report: its status (curve included), its task and its group's value.
 struct RunRow {
   train::RunStatus status;
@@ -29,11 +46,12 @@ struct RunRow {
 };
 
 // Writes curves.json / .csv (learning curves per task and group, mean ± std across seeds) and
-// final_vs.json / .csv (final score against num_critics, eta and batch_size) through `write`
+// final_vs.json / .csv (final score against num_critics, eta and batch_size, one series per
+// algorithm and value of the other keys that vary) through `write`
 // (file name, contents), and hands `draw` each task's learning-curve figure as the plotting
 // path's curve data (docs/dashboard.md#the-curve-data), with the paper's and CORL's published
 // scores of the task as reference lines, under the name curves-<task>.svg.
-void write_figure_data(const std::vector<RunRow>& rows, const std::string& group_key,
+void write_figure_data(const std::vector<RunRow>& rows, const GroupBy& group_by,
                        const std::function<void(const std::string&, const std::string&)>& write,
                        const std::function<void(const std::string&, const nlohmann::json&)>& draw);
 

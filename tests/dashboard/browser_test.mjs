@@ -105,10 +105,10 @@ try {
   check(JSON.stringify(header) === JSON.stringify(["task", "num_critics 10", "num_critics 20", "edac (paper)", "edac (CORL last)"]),
     `report columns ${header}`);
   const last = await cellsOf("table[data-table=last] tr[data-task=halfcheetah-random] td");
-  check(JSON.stringify(last) === JSON.stringify(["halfcheetah-random", "45.0 ± 7.1 (2 seeds, 4k)", "15.0 ± 0.0 (1 seed, 2k)", "28.4 ± 1.0", "–"]),
+  check(JSON.stringify(last) === JSON.stringify(["halfcheetah-random", "45.0 ± 5.0 (2 seeds, 4k)", "15.0 (1 seed, 2k)", "28.4 ± 1.0", "–"]),
     `the last evaluations, mean ± std over seeds beside the paper's: ${last}`);
   const best = await cellsOf("table[data-table=best] tr[data-task=halfcheetah-random] td");
-  check(best[1] === "45.0 ± 7.1 (2 seeds, 4k)" && best.length === 4, `best: ${best}`);
+  check(best[1] === "45.0 ± 5.0 (2 seeds, 4k)" && best.length === 4, `best: ${best}`);
   const reportFigure = page.locator("#report-figure-0");
   check((await reportFigure.locator("g[aria-label=line] path").count()) === 2, "the report's figure: a line per group");
   check(JSON.stringify(await reportFigure.locator("g[aria-label='reference label'] text").allTextContents()) === '["paper edac 28.4"]',

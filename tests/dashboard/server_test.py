@@ -52,7 +52,7 @@ def main():
         check("normalized_score" in table["metrics"] and "epoch" not in table["metrics"], f"metrics {table['metrics']}")
         check("num_critics" in table["group_keys"], "group keys")
 
-        # Curves: one group per run, the half-written line skipped; grouped: mean and sample std.
+        # Curves: one group per run, the half-written line skipped; grouped: mean and population std.
         status, curves = get_json(port, "/api/curves?metric=normalized_score&run=sweep/n20-seed0")
         check(status == 200 and [p["mean"] for p in curves["groups"][0]["points"]] == [5.0, 15.0],
               f"curve of a run being written: {curves}")
@@ -61,7 +61,7 @@ def main():
         groups = {g["name"]: g for g in curves.get("groups", [])}
         check(sorted(groups) == ["num_critics=10", "num_critics=20"], f"groups {sorted(groups)}")
         first = groups["num_critics=10"]["points"][0]
-        check(first == {"update": 1000, "mean": 15.0, "std": 50 ** 0.5, "n": 2}, f"mean ± std across seeds: {first}")
+        check(first == {"update": 1000, "mean": 15.0, "std": 5.0, "n": 2}, f"mean ± std across seeds: {first}")
         with open(os.path.join(runs, "sweep", "n20-seed0", "metrics.jsonl"), "a") as f:
             f.write(fixture.metrics_line(3, 99.0)[25:])  # the line completed
         status, curves = get_json(port, "/api/curves?metric=normalized_score&run=sweep/n20-seed0")
@@ -83,7 +83,7 @@ def main():
               f"sweeps and reports: {listing}")
         status, view = get_json(port, "/api/report?id=sweep/report")
         cells = {c["group"]: c for c in view.get("report", {}).get("cells", [])}
-        check(status == 200 and sorted(cells) == ["10", "20"] and cells["10"]["last"] == {"mean": 45.0, "std": 50 ** 0.5, "n": 2}
+        check(status == 200 and sorted(cells) == ["10", "20"] and cells["10"]["last"] == {"mean": 45.0, "std": 5.0, "n": 2}
               and cells["10"]["published"]["paper"]["mean"] == 28.4, f"report cells: {status} {cells}")
         figure = view.get("figures", [{}])[0]
         check(figure.get("task") == "halfcheetah-random" and [g["name"] for g in figure["data"]["groups"]] == ["num_critics=10", "num_critics=20"]

@@ -22,78 +22,24 @@ async function getJSON(url) {
   return body;
 }
 
-const fixed = (v) => (v == null ? "–" : v.toFixed(1));
-const plusMinus = (s) => (s == null || s.mean == null ? "–" : s.std == null ? fixed(s.mean) : `${fixed(s.mean)} ± ${fixed(s.std)}`);
-
-// 500000 -> "500k", 3000000 -> "3M", as edac report writes them.
-function shortCount(n) {
-  if (n >= 1e6 && n % 1e6 === 0) return `${n / 1e6}M`;
-  if (n >= 1e3 && n % 1e3 === 0) return `${n / 1e3}k`;
-  return String(n);
-}
-
-function cellText(stat, cell) {
-  let updates = shortCount(cell.min_updates);
-  if (cell.max_updates !== cell.min_updates) updates += `–${shortCount(cell.max_updates)}`;
-  return `${plusMinus(stat)} (${stat.n} ${stat.n === 1 ? "seed" : "seeds"}, ${updates})`;
-}
-
-// Numbers sort as numbers ("2" before "10"), as in edac report's columns.
-function byValue(a, b) {
-  const x = Number(a), y = Number(b);
-  if (a !== "" && b !== "" && !Number.isNaN(x) && !Number.isNaN(y)) return x - y;
-  return a < b ? -1 : a > b ? 1 : 0;
-}
-
-const SOURCE_NAMES = {paper: "paper", corl_last: "CORL last", corl_best: "CORL best"};
-
-// One of edac report's tables: a row per task, a column per group, the published numbers beside
-// each algorithm's column when the groups are algorithms, else once at the end for the runs'
-// one algorithm.
-function reportTable(report, title, field, sources) {
-  const groupBy = report.group_by;
-  const byAlgorithm = groupBy === "algorithm";
-  const cells = new Map(report.cells.map((c) => [`${c.task}\u0000${c.group}`, c]));
-  const tasks = [...new Set(report.cells.map((c) => c.task))].sort();
-  const groups = [...new Set(report.cells.map((c) => c.group))].sort(byValue);
-  const algorithms = [...new Set(report.cells.map((c) => c.published_algorithm).filter(Boolean))];
-  const single = !byAlgorithm && algorithms.length === 1 ? algorithms[0] : "";
-  const header = ["task"];
-  for (const g of groups) {
-    header.push(byAlgorithm ? g : `${groupBy} ${g}`);
-    if (byAlgorithm) for (const s of sources) header.push(`${g} (${SOURCE_NAMES[s]})`);
-  }
-  if (single) for (const s of sources) header.push(`${single} (${SOURCE_NAMES[s]})`);
-  const rows = tasks.map((task) => {
-    const row = [task];
-    const published = (cell) => {
-      for (const s of sources) row.push(cell ? plusMinus(cell.published[s]) : "–");
-    };
-    for (const g of groups) {
-      const cell = cells.get(`${task}\u0000${g}`);
-      row.push(cell ? cellText(cell[field], cell) : "–");
-      if (byAlgorithm) published(cell);
-    }
-    if (single) published(report.cells.find((c) => c.task === task && c.published_algorithm === single));
-    return row;
-  });
-  const table = element("table", {class: "report-table", "data-table": field}, [
-    element("thead", {}, [element("tr", {}, header.map((h) => element("th", {text: h})))]),
-    element("tbody", {}, rows.map((r) => element("tr", {"data-task": r[0]}, r.map((c, i) => element("td", {text: c, class: i > 0 ? "num" : ""}))))),
+// One of edac report's tables as report.json holds it (the very rows of report.md): a row per
+// task, a column per group, the published numbers beside them.
+function reportTable(table) {
+  const element_ = element("table", {class: "report-table", "data-table": table.id}, [
+    element("thead", {}, [element("tr", {}, table.header.map((h) => element("th", {text: h})))]),
+    element("tbody", {}, table.rows.map((r) => element("tr", {"data-task": r[0]}, r.map((c, i) => element("td", {text: c, class: i > 0 ? "num" : ""}))))),
   ]);
-  return [element("h3", {text: title}), table];
+  return [element("h3", {text: table.title}), element("p", {class: "note", text: table.note}), element_];
 }
 
 function showReport(target, view) {
   const r = view.report;
   const parts = [
     element("p", {class: "note", text: `edac report of ${(r.inputs || []).join(", ")}; columns: ${r.group_by}. ` +
-      "Normalised score, mean ± std over seeds (seeds, updates); published numbers from data/published-scores.json " +
-      "(the paper: 3M updates; CORL: 3M for SAC-N / EDAC, 1M for CQL / BC)."}),
-    ...reportTable(r, "Last: the final evaluation", "last", ["paper", "corl_last"]),
-    ...reportTable(r, "Best: each seed's best evaluation", "best", ["corl_best"]),
-    ...reportTable(r, `Mean of the last ${r.last_k} evaluations`, "last_k", []),
+      "Published numbers from data/published-scores.json (the paper: 3M updates; CORL: 3M for SAC-N / EDAC, 1M for CQL / BC)."}),
   ];
+  if (Array.isArray(r.tables)) for (const t of r.tables) parts.push(...reportTable(t));
+  else parts.push(element("p", {class: "error", text: "This report.json has no tables: an older edac wrote it; run edac report again."}));
   view.figures.forEach((f, i) => {
     parts.push(element("h3", {text: `Learning curves: ${f.task}`}));
     const figure = curveFigure(f.data, {document, width: Math.max(480, target.clientWidth || 760)});
