@@ -14,6 +14,7 @@
 #include <initializer_list>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -110,6 +111,21 @@ py::array_t<bool> all_true(int n) {
   return mask;
 }
 
+// One call at a time per VectorEnv: its copies, seeds and thread pool serve one step, reset or
+// render at once, and each releases the GIL while its copies run, so a second Python thread
+// could otherwise enter the pool mid-round. The lock is taken with the GIL released, so that a
+// waiting thread never holds the GIL the running call needs to return its arrays.
+class CallLock {
+ public:
+  explicit CallLock(std::mutex& m) : lock_(m, std::defer_lock) {
+    py::gil_scoped_release release;
+    lock_.lock();
+  }
+
+ private:
+  std::unique_lock<std::mutex> lock_;
+};
+
 class VectorEnv {
  public:
   VectorEnv(const std::string& name, int num_envs, int threads) {
@@ -118,7 +134,8 @@ class VectorEnv {
     for (int i = 0; i < num_envs; ++i) envs_.push_back(env::make_env(name));
     seeds_.resize(num_envs);
     all_true_ = all_true(num_envs);
-    const int workers = threads > 0 ? threads : std::min(num_envs, available_cores());
+    // More threads than copies would only wake idle workers at every step.
+    const int workers = std::min(num_envs, threads > 0 ? threads : available_cores());
     pool_ = std::make_unique<ThreadPool>(std::max(1, workers));
     id_ = name;
   }
@@ -127,6 +144,7 @@ class VectorEnv {
   const env::EnvSpec& spec() const { return envs_[0]->spec(); }
 
   py::tuple reset(py::handle seed, py::handle options) {
+    const CallLock one_at_a_time(busy_);
     check_no_options(options);
     const int n = num_envs(), D = spec().obs_dim;
     std::vector<std::optional<std::uint64_t>> seeds = copy_seeds(seed, n);
@@ -153,6 +171,7 @@ class VectorEnv {
   }
 
   py::tuple step(py::handle actions) {
+    const CallLock one_at_a_time(busy_);
     const int n = num_envs(), A = spec().act_dim;
     const std::size_t D = static_cast<std::size_t>(spec().obs_dim);
     // All actions are checked before any env steps, so a refusal leaves every env as it was.
@@ -212,6 +231,7 @@ class VectorEnv {
   // one pool run per round as step() does, ended episodes reset, with no Python between rounds:
   // make_vec's rate without its Python part, to tell the cost of that part from the pool's.
   void bench_steps(py::handle actions) {
+    const CallLock one_at_a_time(busy_);
     const int n = num_envs(), A = spec().act_dim;
     const CheckedArray<double> a = double_input(actions, "actions", {-1, n, A}, /*finite=*/true);
     const std::size_t round_size = static_cast<std::size_t>(n) * static_cast<std::size_t>(A);
@@ -226,6 +246,7 @@ class VectorEnv {
   // Each copy's current state as a (height, width, 3) uint8 array, drawn on the worker threads
   // (each copy has its own renderer and OpenGL context, made at the first call).
   py::tuple render(int width, int height) {
+    const CallLock one_at_a_time(busy_);
     const std::size_t n = envs_.size();
     if (renderers_.empty() || renderers_[0]->width() != width || renderers_[0]->height() != height) {
       renderers_.clear();
@@ -256,6 +277,7 @@ class VectorEnv {
   std::vector<std::vector<std::uint8_t>> frames_;
   std::unique_ptr<ThreadPool> pool_;
   bool seeded_ = false;
+  std::mutex busy_;
 };
 
 }  // namespace

@@ -91,3 +91,39 @@ def test_results_are_not_overwritten_by_later_steps():
     assert np.isfinite(obs).all() and np.isfinite(info["reward_forward"]).all()
     with pytest.raises(ValueError):
         info["_reward_forward"][0] = False  # the shared all-true masks are read-only
+
+
+def test_calls_from_two_threads_take_turns():
+    """Two Python threads stepping one VectorEnv: each call runs whole, one after the other (the
+    pool serves one round at a time), so with the same action in every call the copies end where
+    one thread's as many steps take them."""
+    import threading
+
+    action = np.full((2, 3), 0.2)
+    shared = edac.make_vec("hopper", 2, threads=2)
+    shared.reset(seed=3)
+    errors = []
+
+    def steps():
+        try:
+            for _ in range(150):
+                shared.step(action)
+        except Exception as e:  # noqa: BLE001 - the test reports whatever a thread raised
+            errors.append(e)
+
+    workers = [threading.Thread(target=steps) for _ in range(2)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join(timeout=120)
+    assert not errors and not any(w.is_alive() for w in workers)
+    alone = edac.make_vec("hopper", 2, threads=2)
+    alone.reset(seed=3)
+    for _ in range(300):
+        alone.step(action)
+    assert np.array_equal(shared.step(action)[0], alone.step(action)[0])
+
+
+def test_more_threads_than_copies_are_not_started():
+    assert edac.make_vec("hopper", 2, threads=16).threads == 2
+    assert edac.make_vec("hopper", 3, threads=2).threads == 2
