@@ -82,6 +82,7 @@ class Env(_EnvBasics, _edac._Env):
         self.render_mode, self.width, self.height = _render_settings(render_mode, width, height)
         # An instance attribute: render_fps is the env's own (1 / dt), as Gymnasium's MuJoCo envs set it.
         self.metadata = {"render_modes": ["rgb_array"], "render_fps": round(1 / self.constants["dt"])}
+        self._np_random = None
 
     def render(self):
         """The current state as an (height, width, 3) uint8 RGB array, seen from the side by the
@@ -92,9 +93,28 @@ class Env(_EnvBasics, _edac._Env):
                               f"edac.make({self.spec.id!r}, render_mode='rgb_array')")
         return self._render(self.width, self.height)
 
+    def reset(self, *, seed=None, options=None):
+        """(obs, info). seed=S starts the episodes of seed S, and reseeds np_random with S, as
+        Gymnasium's reset does; without one the episodes go on from the last seed."""
+        result = super().reset(seed=seed, options=options)
+        if seed is not None:
+            self._np_random = np.random.default_rng(seed)
+        return result
+
     @property
     def np_random(self):
-        return self.action_space.np_random
+        """A NumPy Generator for code around the env (Gymnasium's env.np_random): reseeded by
+        reset(seed=S) (np.random.default_rng(S), what Gymnasium's seeding gives), as seed 0
+        before any seed, like the env's own episodes. The env's dynamics do not draw from it."""
+        if self._np_random is None:
+            self._np_random = np.random.default_rng(0)
+        return self._np_random
+
+    @np_random.setter
+    def np_random(self, generator):
+        if not isinstance(generator, np.random.Generator):
+            raise TypeError(f"np_random must be a numpy.random.Generator, not {type(generator).__name__}")
+        self._np_random = generator
 
     def __repr__(self):
         return f"<edac.Env {self.spec.id}>"

@@ -49,7 +49,12 @@ class Box:
         return np.clip(out, low, high).astype(self.dtype)
 
     def contains(self, x):
-        x = np.asarray(x)
+        if not isinstance(x, np.ndarray):
+            # A list or tuple is cast to the space's dtype, as Gymnasium's Box does.
+            try:
+                x = np.asarray(x, dtype=self.dtype)
+            except (ValueError, TypeError):
+                return False
         return bool(
             x.shape == self.shape
             and np.can_cast(x.dtype, self.dtype)

@@ -1,17 +1,27 @@
 """edac.train: `edac train` in-process."""
 import os
 
+import numpy as np
+
 from . import _edac
 
 
 def _value_text(key, value):
-    if isinstance(value, bool):
+    """A config value as the command line writes it: NumPy's scalars (np.arange's values) as
+    Python's, paths (pathlib.Path) as their text."""
+    if isinstance(value, (bool, np.bool_)):
         return "true" if value else "false"
-    if isinstance(value, (int, float, str)):
-        return repr(value) if isinstance(value, float) else str(value)
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))
+    if isinstance(value, str):
+        return value
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
     if value is None:
         return "null"
-    raise TypeError(f"config key '{key}': {type(value).__name__} is not a config value (numbers, bools, text)")
+    raise TypeError(f"config key '{key}': {type(value).__name__} is not a config value (numbers, bools, text, paths)")
 
 
 def train(config=None, *, preset=None, resume=None, overwrite=False, callback=None, print_config=False, **overrides):

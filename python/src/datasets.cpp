@@ -3,8 +3,10 @@
 // and task names resolved to files as `edac train` resolves them (train::resolve_dataset_path).
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -46,8 +48,11 @@ std::shared_ptr<data::D4rlDataset> read(const std::string& path) {
 
 // D4RL's get_dataset dict: observations, actions, rewards (N,), terminals, timeouts (when
 // stored), next_observations (when stored), infos/*, metadata/* (as text).
-py::dict load_dataset(const std::string& path) {
-  const auto d = read(path);
+// Paths come as str or os.PathLike (pathlib.Path), as Python's own file functions take them.
+using PathArg = std::filesystem::path;
+
+py::dict load_dataset(const PathArg& file) {
+  const auto d = read(file.string());
   const py::ssize_t N = d->rows;
   py::dict out;
   out["observations"] = view(d, d->observations, {N, d->obs_dim});
@@ -65,7 +70,8 @@ py::dict load_dataset(const std::string& path) {
 
 // Checks a dataset as `edac dataset validate` does: against `env` when given, else the env its
 // metadata or file name names, else without dimensions.
-py::dict validate_dataset(const std::string& path, const std::string& env_name) {
+py::dict validate_dataset(const PathArg& file, const std::string& env_name) {
+  const std::string path = file.string();
   const auto [d, spec] = reading(path, [&] { return train::read_checked_dataset(path, env_name); });
   const data::ReturnStats stats = data::return_stats(data::split_episodes(d));
   py::dict out;
@@ -96,8 +102,8 @@ py::dict transitions_dict(std::shared_ptr<data::TransitionSet> t) {
 
 // The transition set training uses (D4RL's qlearning_dataset for a D4RL file, every step of a
 // Minari dataset); with terminate_on_end, a D4RL file's timed-out rows are kept as D4RL keeps them.
-py::dict qlearning_dataset(const std::string& path, bool terminate_on_end, int max_episode_steps) {
-  const auto d = read(path);
+py::dict qlearning_dataset(const PathArg& file, bool terminate_on_end, int max_episode_steps) {
+  const auto d = read(file.string());
   return transitions_dict(std::make_shared<data::TransitionSet>(
       terminate_on_end && !data::from_minari(*d) ? data::qlearning_dataset(*d, true, max_episode_steps)
                                                  : data::training_transitions(*d, max_episode_steps)));
@@ -147,10 +153,10 @@ py::dict qlearning_arrays(const py::dict& arrays, bool terminate_on_end, int max
 }
 
 // Where `edac train` finds a task's dataset (data_dir, else ~/.d4rl/datasets then ~/.edac/datasets).
-std::string resolve_dataset(const std::string& name, const std::string& data_dir) {
+std::string resolve_dataset(const std::string& name, const PathArg& data_dir) {
   train::TrainConfig config;
   config.env_name = name;
-  config.data_dir = data_dir;
+  config.data_dir = data_dir.string();
   try {
     return train::resolve_dataset_path(config);
   } catch (const Error& e) {

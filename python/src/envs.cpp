@@ -3,6 +3,8 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstring>
 #include <memory>
 #include <string>
@@ -11,6 +13,8 @@
 #include "arrays.h"
 #include "bindings.h"
 #include "core/error.h"
+#include "core/text.h"
+#include "data/d4rl.h"
 #include "env/rollout.h"
 #include "render/frame_renderer.h"
 
@@ -107,10 +111,30 @@ py::dict step_info(const env::StepResult& r, const env::Environment& e) {
   return info;
 }
 
+}  // namespace
+
+std::unique_ptr<env::Environment> make_env_of_id(const std::string& id) {
+  const std::string name = env::resolve_env_name(id);  // an unknown env is an error naming the known ones
+  if (id != name) {
+    std::string rest = id.substr(name.size() + 1);  // after "hopper-"
+    const std::size_t v = rest.rfind('v');
+    const bool versioned = v != std::string::npos && v + 1 < rest.size() && (v == 0 || rest[v - 1] == '-') &&
+                           std::all_of(rest.begin() + static_cast<long>(v) + 1, rest.end(), [](unsigned char c) { return std::isdigit(c); });
+    if (versioned) rest = rest.substr(0, v == 0 ? 0 : v - 1);
+    const auto& kinds = data::dataset_kinds();
+    if (!versioned || (!rest.empty() && std::find(kinds.begin(), kinds.end(), rest) == kinds.end()))
+      throw Error("'" + id + "' is neither an env name (" + join(env::env_names()) + "), a gym id (" + name +
+                  "-v2) nor a D4RL id (" + name + "-KIND-v2, KIND one of " + join(kinds) + ")");
+  }
+  return env::make_env(id);
+}
+
+namespace {
+
 // One environment. Python's edac.Env (envs.py) derives from it and adds the spaces and spec.
 class PyEnv {
  public:
-  explicit PyEnv(const std::string& name) : id_(name), env_(env::make_env(name)) {}
+  explicit PyEnv(const std::string& name) : id_(name), env_(make_env_of_id(name)) {}
 
   py::tuple reset(py::handle seed, py::handle options) {
     check_no_options(options);

@@ -5,7 +5,9 @@
 #include <pybind11/pybind11.h>
 
 #include <cstdint>
+#include <memory>
 #include <optional>
+#include <string>
 
 #include "env/environment.h"
 
@@ -30,6 +32,11 @@ std::optional<std::uint64_t> seed_argument(pybind11::handle seed);
 // A frame as render::FrameRenderer draws it (width × height RGB, rows bottom to top, as OpenGL
 // reads them) as Gymnasium's rgb_array: a (height, width, 3) uint8 array, rows top to bottom.
 pybind11::array_t<std::uint8_t> image_array(const std::uint8_t* bottom_up, int width, int height);
+
+// The env of an id that is an env name (hopper), a gym id (hopper-v2) or a D4RL id
+// (hopper-medium-replay-v2); an id with another dataset kind (hopper-banana-v2) is refused,
+// naming the kinds, rather than read as its env.
+std::unique_ptr<env::Environment> make_env_of_id(const std::string& id);
 
 // reset's `options`: None or an empty dict (the envs have none); anything else is refused by name.
 void check_no_options(pybind11::handle options);

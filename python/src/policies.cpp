@@ -3,13 +3,16 @@
 // the actor file's layout, so that an actor trained elsewhere can be written as an actor file.
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "arrays.h"
 #include "bindings.h"
+#include "core/text.h"
 #include "errors.h"
 #include "kernel_threads.h"
 #include "nn/actor.h"
@@ -25,7 +28,8 @@ class PyPolicy {
   PyPolicy(nn::TanhGaussianActor<float> actor, std::map<std::string, std::string> metadata)
       : actor_(std::move(actor)), metadata_(std::move(metadata)) {}
 
-  static PyPolicy load(const std::string& path) {
+  static PyPolicy load(const std::filesystem::path& file) {
+    const std::string path = file.string();  // str or os.PathLike (pathlib.Path), as open() takes
     std::map<std::string, std::string> metadata;
     auto actor = reading(path, [&] { return policy::load_actor(path, &metadata); });
     return PyPolicy(std::move(actor), std::move(metadata));
@@ -52,6 +56,21 @@ class PyPolicy {
                     "actor.mean.weight / .bias and actor.log_std.weight / .bias; Policy.to_arrays shows them)");
       return it->second.shape;
     };
+    // Each layer's weight is [in, out] and its bias [out]. A weight whose first dimension is its
+    // bias's length looks like PyTorch's Linear.weight, [out, in]: named itself, with the fix,
+    // before the shapes inferred from it would blame the bias.
+    for (const auto& [name, t] : file.tensors) {
+      const std::string suffix = ".weight";
+      if (name.size() <= suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) continue;
+      const auto bias = file.tensors.find(name.substr(0, name.size() - suffix.size()) + ".bias");
+      if (bias == file.tensors.end() || t.shape.size() != 2 || bias->second.shape.size() != 1 ||
+          t.shape[1] == bias->second.shape[0] || t.shape[0] != bias->second.shape[0])
+        continue;
+      throw Error("arrays['" + name + "'] has shape (" + std::to_string(t.shape[0]) + ", " + std::to_string(t.shape[1]) +
+                  ") but its bias has " + std::to_string(bias->second.shape[0]) +
+                  " values; an actor file's weights are [in, out] and this looks like [out, in], PyTorch's "
+                  "Linear.weight: pass its transpose");
+    }
     if (!metadata.count("obs_dim")) metadata["obs_dim"] = std::to_string(shape_of("actor.hidden.0.weight").at(0));
     if (!metadata.count("act_dim")) metadata["act_dim"] = std::to_string(shape_of("actor.mean.weight").back());
     if (!metadata.count("hidden")) {
@@ -65,7 +84,17 @@ class PyPolicy {
     if (!metadata.count("max_action")) metadata["max_action"] = "1";
     if (!metadata.count("format")) metadata["format"] = "edac-actor-v1";
     file.metadata = metadata;
-    return PyPolicy(policy::actor_from_tensors(file, "arrays"), std::move(metadata));
+    nn::TanhGaussianActor<float> actor = policy::actor_from_tensors(file, "arrays");
+    // Every array must be one the actor reads: a misspelt or extra name is not silently dropped.
+    const io::TensorFile used = policy::actor_tensors(actor);
+    std::vector<std::string> unused;
+    for (const auto& [name, t] : file.tensors)
+      if (!used.tensors.count(name)) unused.push_back("'" + name + "'");
+    if (!unused.empty())
+      throw Error("arrays: " + join(unused) + (unused.size() == 1 ? " is" : " are") +
+                  " not an array of this actor (its arrays are actor.hidden.{l}.weight / .bias, actor.mean.weight / "
+                  ".bias and actor.log_std.weight / .bias; Policy.to_arrays shows them)");
+    return PyPolicy(std::move(actor), std::move(metadata));
   }
 
   py::array act(py::handle observation) {
@@ -94,10 +123,10 @@ class PyPolicy {
 
   // Writes an actor file that `edac eval` and edac::Policy read; `metadata` is added to the
   // file's own (env, where the actor came from, ...).
-  void save(const std::string& path, std::map<std::string, std::string> metadata) const {
+  void save(const std::filesystem::path& path, std::map<std::string, std::string> metadata) const {
     for (const auto& [k, v] : metadata_)
       if (!metadata.count(k)) metadata[k] = v;
-    policy::save_actor(path, actor_, std::move(metadata));
+    policy::save_actor(path.string(), actor_, std::move(metadata));
   }
 
   int obs_dim() const { return actor_.obs_dim; }

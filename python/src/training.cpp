@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -15,6 +16,7 @@
 #include "bindings.h"
 #include "errors.h"
 #include "kernel_threads.h"
+#include "train/dataset.h"
 #include "train/resolve.h"
 #include "train/train.h"
 
@@ -86,6 +88,8 @@ py::dict train_from_python(const std::string& preset, const std::string& config_
       if (!preset.empty() || !config_file.empty() || overwrite || print_config)
         throw Error("resume continues a run as it was configured; it cannot be combined with a config, a preset, "
                     "overwrite or print_config");
+      std::error_code ec;
+      if (!std::filesystem::exists(resume, ec)) throw MissingFile(resume + ": no such run directory to resume");
       py::gil_scoped_release release;
       result = train::resume(resume, overrides, hooks);
     } else {
@@ -104,6 +108,16 @@ py::dict train_from_python(const std::string& preset, const std::string& config_
         py::dict d;
         d["config"] = train::to_yaml(resolved.config, /*only_keys_read=*/true);
         return d;
+      }
+      // A dataset that is not there is FileNotFoundError, as for the other files edac reads:
+      // found the way the loop finds it, before anything is written.
+      try {
+        train::resolve_dataset_path(resolved.config);
+      } catch (const Error& e) {
+        std::error_code ec;
+        const std::string& file = resolved.config.dataset;
+        if (file.empty() || !std::filesystem::exists(file, ec)) throw MissingFile(e.what());
+        throw;
       }
       py::gil_scoped_release release;
       result = train::train(resolved.config, overwrite, hooks);

@@ -131,7 +131,7 @@ class VectorEnv {
   VectorEnv(const std::string& name, int num_envs, int threads) {
     if (num_envs < 1) throw Error("make_vec: num_envs must be at least 1 (got " + std::to_string(num_envs) + ")");
     if (threads < 0) throw Error("make_vec: threads must be 0 (one per env, up to the cores) or more");
-    for (int i = 0; i < num_envs; ++i) envs_.push_back(env::make_env(name));
+    for (int i = 0; i < num_envs; ++i) envs_.push_back(make_env_of_id(name));
     seeds_.resize(num_envs);
     all_true_ = all_true(num_envs);
     // More threads than copies would only wake idle workers at every step.

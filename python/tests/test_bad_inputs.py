@@ -2,6 +2,7 @@
 wrong action length, NaN, float16, integer and non-contiguous arrays, unknown env ids, bad seeds,
 missing datasets, wrong observation shapes."""
 import os
+import pathlib
 
 import numpy as np
 import pytest
@@ -66,6 +67,14 @@ def test_unknown_env_id():
         edac.make_vec("cartpole", 2)
     with pytest.raises(ValueError, match="at least 1"):
         edac.make_vec("hopper", 0)
+    # An env's name with a dataset kind that D4RL does not have is not taken for the env.
+    for bad in ("hopper-banana-v2", "hopper-medium-v", "hopper-medium-vx"):
+        with pytest.raises(ValueError, match=f"'{bad}' is neither an env name.*random, medium"):
+            edac.make(bad)
+    with pytest.raises(ValueError, match="banana"):
+        edac.make_vec("walker2d-banana-v2", 2)
+    for good in ("hopper", "hopper-v2", "hopper-medium-replay-v2", "hopper-full-replay-v0"):
+        assert edac.make(good).constants["obs_dim"] == 11
 
 
 def test_bad_seeds_and_options(env):
@@ -86,6 +95,21 @@ def test_missing_dataset(tmp_path):
         gym.make("halfcheetah-medium-v2", data_dir=str(tmp_path)).get_dataset()
     with pytest.raises(FileNotFoundError):
         edac.validate_dataset(str(tmp_path / "none.hdf5"))
+
+
+def test_paths_may_be_pathlib_paths(tmp_path):
+    """Every function that takes a file takes an os.PathLike (pathlib.Path) as open() does."""
+    with pytest.raises(FileNotFoundError):
+        edac.load_dataset(tmp_path / "none.hdf5")
+    with pytest.raises(FileNotFoundError):
+        edac.validate_dataset(tmp_path / "none.hdf5")
+    with pytest.raises(FileNotFoundError, match="make it with"):
+        edac.resolve_dataset("hopper-medium-v2", data_dir=tmp_path)
+    policy = edac.Policy.load(pathlib.Path(SOURCE_DIR) / "policies" / "hopper" / "expert.safetensors")
+    policy.save(tmp_path / "copy.safetensors")
+    assert edac.Policy.load(tmp_path / "copy.safetensors").obs_dim == 11
+    with pytest.raises(TypeError):
+        edac.load_dataset(3)
 
 
 def test_not_a_dataset(tmp_path):

@@ -91,6 +91,24 @@ def test_spaces_sample_and_seed():
     obs = env.observation_space.sample()
     assert obs.shape == (11,) and obs.dtype == np.float64 and np.all(np.isfinite(obs))
     assert not env.observation_space.is_bounded() and space.is_bounded()
+    # Lists and tuples are cast to the space's dtype, as Gymnasium's Box does.
+    assert [0.0, 0.0, 0.0] in space and first[0].tolist() in space and (0.5, -0.5, 1.0) in space
+    assert [2.0, 0.0, 0.0] not in space and [0.0, 0.0] not in space and ["a", "b", "c"] not in space
+
+
+def test_np_random_is_reseeded_by_reset_and_can_be_set():
+    env = edac.make("hopper")
+    env.reset(seed=1)
+    a = env.np_random.random()
+    env.reset(seed=1)
+    assert env.np_random.random() == a == np.random.default_rng(1).random()
+    env.reset()  # no seed: the generator goes on
+    assert env.np_random.random() != a
+    mine = np.random.default_rng(7)
+    env.np_random = mine
+    assert env.np_random is mine
+    with pytest.raises(TypeError, match="numpy.random.Generator"):
+        env.np_random = 3
 
 
 def test_get_state_and_set_state():

@@ -79,3 +79,10 @@ def test_bad_arrays_are_refused():
         edac.Policy.from_arrays(nan)
     with pytest.raises(FileNotFoundError, match="no_such_policy"):
         edac.Policy.load("no_such_policy.safetensors")
+    # An array the actor does not read is refused by name, not dropped.
+    for name in ("actor.mean.wieght", "critic.0.weight"):
+        with pytest.raises(ValueError, match=f"'{name}' is not"):
+            edac.Policy.from_arrays(dict(arrays, **{name: arrays["actor.mean.weight"]}))
+    transposed = dict(arrays, **{"actor.hidden.0.weight": arrays["actor.hidden.0.weight"].T.copy()})
+    with pytest.raises(ValueError, match=r"arrays\['actor.hidden.0.weight'\] has shape \(256, 11\).*pass its transpose"):
+        edac.Policy.from_arrays(transposed)

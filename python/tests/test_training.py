@@ -3,11 +3,13 @@ the same config, a per-epoch callback with metrics.jsonl's rows, and Ctrl-C chec
 stopping the run as SIGINT does, with an exact resume."""
 import json
 import os
+import pathlib
 import signal
 import sys
 import threading
 import time
 
+import numpy as np
 import pytest
 
 import edac
@@ -144,6 +146,18 @@ def test_config_errors_and_sources(work, config, tmp_path):
     assert "num_epochs: 7" in yaml_text and "eta:" in yaml_text
     assert not (tmp_path / "x").exists()
     assert "edac/hopper-medium" in edac.preset_names()
+    # NumPy scalars (a grid from np.arange) and paths are config values as their Python kin are.
+    yaml_text = edac.train(preset="edac/hopper-medium", print_config=True, num_epochs=np.int64(7), eta=np.float32(2.5),
+                           normalize=np.bool_(True), dataset=pathlib.Path("/data/hopper.hdf5"))
+    assert all(line in yaml_text for line in ("num_epochs: 7", "eta: 2.5", "normalize: true", "/data/hopper.hdf5"))
+    # A dataset or run directory that is not there is FileNotFoundError, before anything is written.
+    with pytest.raises(FileNotFoundError, match="none.hdf5"):
+        edac.train(config, dataset=str(tmp_path / "none.hdf5"), run_dir=str(tmp_path / "x"))
+    with pytest.raises(FileNotFoundError, match="make it with"):
+        edac.train(dict(config, dataset=""), data_dir=str(tmp_path), run_dir=str(tmp_path / "x"))
+    with pytest.raises(FileNotFoundError, match="no_such_run"):
+        edac.train(resume=tmp_path / "no_such_run")
+    assert not (tmp_path / "x").exists()
 
 
 def test_the_gil_is_released_while_training(work, config):

@@ -44,10 +44,11 @@ class OfflineEnv:
 
     def step(self, action):
         """(obs, reward, done, info); info["TimeLimit.truncated"] when the time limit ended a
-        live episode, as gym's TimeLimit wrapper."""
+        live episode, as gym's TimeLimit wrapper (not when an unstable simulation ended it:
+        info["unstable"] says that)."""
         obs, reward, terminated, truncated, info = self._env.step(action)
         done = terminated or truncated
-        if truncated:
+        if truncated and not info.get("unstable", False):
             info["TimeLimit.truncated"] = not terminated
         return obs, reward, done, info
 
