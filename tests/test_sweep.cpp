@@ -73,6 +73,25 @@ TEST(Sweep, RunIdComesFromTheConfigOnly) {
   EXPECT_NE(here.cells[0].id, here.cells[1].id);
 }
 
+TEST(Sweep, RunIdsOfExistingSweepsStayTheSameAcrossEdacVersions) {
+  // sweeps/first-real-sweep.yaml's runs, as its sweep directory has named them since
+  // 2026-12-21: a newer edac (a config key added since, left at its default) must find them.
+  const auto spec = sweep::load_sweep(write_sweep("golden",
+                                                  "name: first-real-sweep\n"
+                                                  "base: {precision: bf16, num_critics: 10, num_epochs: 500, "
+                                                  "num_updates_on_epoch: 1000, eval_every: 5, eval_episodes: 10}\n"
+                                                  "runs:\n  - {preset: edac/halfcheetah-medium, eta: 1}\n"
+                                                  "  - {preset: sac-n/halfcheetah-medium}\n"
+                                                  "grid: {train_seed: [0, 1]}\n"
+                                                  "resources: {cpus_per_run: 1, mem: 4G}\n"));
+  std::vector<std::string> ids;
+  for (const auto& cell : spec.cells) ids.push_back(cell.id);
+  EXPECT_EQ(ids, (std::vector<std::string>{
+                     "edac-halfcheetah-medium-seed0-43cdffff", "edac-halfcheetah-medium-seed1-7b4e1e5c",
+                     "sac-n-halfcheetah-medium-seed0-58fa21bf", "sac-n-halfcheetah-medium-seed1-c0a33e21"}));
+  EXPECT_EQ(spec.cells[0].fingerprint, "43cdfffff2cb4b12");
+}
+
 TEST(Sweep, StepCountsResolveWithEachCellsUpdatesPerEpoch) {
   // max_timesteps in the base, num_updates_on_epoch in the grid: every cell trains 1500 updates.
   const auto spec = sweep::load_sweep(write_sweep("steps",

@@ -458,13 +458,44 @@ bool changes_results(const std::string& name) {
 }
 }  // namespace
 
+// The keys the fingerprint hashed when this rule was made (2026-12-21), always. A key added since enters the
+// fingerprint only when its value is not its default, so that adding a key (which every run
+// made before leaves at its default) changes no existing run's fingerprint, sweep run id or
+// directory: a sweep file re-run after an upgrade finds its runs. Never add to this list.
+const std::set<std::string>& keys_always_fingerprinted() {
+  static const std::set<std::string> keys = {
+      "algorithm", "env_name", "num_critics", "eta", "batch_size", "actor_learning_rate", "critic_learning_rate",
+      "alpha_learning_rate", "gamma", "tau", "max_action", "hidden_dim", "num_hidden_layers", "reduction",
+      "temperature", "alpha", "alpha_min", "target_entropy", "update_order", "precision", "cql_n_actions", "cql_temp",
+      "cql_alpha", "cql_importance_sample", "cql_clip_diff_min", "cql_clip_diff_max", "backup_entropy",
+      "orthogonal_init", "q_n_hidden_layers", "normalize", "normalize_reward", "reward_scale", "reward_bias",
+      "buffer_size", "num_updates_on_epoch", "eval_every", "eval_episodes", "train_seed", "eval_seed",
+      "checkpoint_every"};
+  return keys;
+}
+
 std::string config_fingerprint(const TrainConfig& c) {
-  // FNV-1a over the keys that change results.
+  // FNV-1a over the keys that change results, in the table's order.
+  std::optional<TrainConfig> defaults;  // the learner's defaults, made when a newer key needs them
+  auto default_text = [&](const Field& field) {
+    if (!defaults) {
+      defaults.emplace();
+      defaults->algorithm = c.algorithm;
+      defaults->env_name = c.env_name;
+      try {
+        resolve_defaults(*defaults);
+      } catch (const Error&) {  // an unknown algorithm: validate() reports it; the plain defaults do here
+      }
+    }
+    return value_text(*defaults, field);
+  };
   std::uint64_t h = 1469598103934665603ULL;
   for (const auto& o : options()) {
     const std::string name = o.name;
     if (!changes_results(name)) continue;
-    for (char ch : name + "=" + value_text(c, o.field) + ";") h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ULL;
+    const std::string value = value_text(c, o.field);
+    if (!keys_always_fingerprinted().count(name) && value == default_text(o.field)) continue;
+    for (char ch : name + "=" + value + ";") h = (h ^ static_cast<unsigned char>(ch)) * 1099511628211ULL;
   }
   std::ostringstream os;
   os << std::hex << std::setw(16) << std::setfill('0') << h;
