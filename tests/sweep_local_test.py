@@ -118,6 +118,15 @@ def main():
 
     reference = os.path.join(work, "reference")
     run([edac, "sweep", spec, "--jobs", "2", "--dir", reference])
+    # The same sweep on another dataset file is refused in the same directory: a run's scores
+    # belong to its data, and the data is not in the run id.
+    copy = shutil.copy(dataset, os.path.join(work, "hc-copy.hdf5"))
+    other = write(os.path.join(work, "other-data.yaml"), "name: localtest\n" + sweep_fixture.tiny_base(copy) +
+                  "grid:\n  algorithm: [edac, sac-n]\n  train_seed: [0, 1]\n")
+    refused = run([edac, "sweep", other, "--dir", reference], check=False)
+    if refused.returncode != 1 or f"was trained on dataset {dataset}, but cell 1" not in refused.stdout or \
+       "hc-copy.hdf5" not in refused.stdout:
+        fail(f"a sweep on another dataset was not refused in the first one's directory:\n{refused.stdout}")
 
     # Ctrl-C: the sweep passes SIGINT on once; each run checkpoints; the same command resumes.
     stopped = os.path.join(work, "stopped")

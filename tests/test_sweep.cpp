@@ -92,6 +92,32 @@ TEST(Sweep, RunIdsOfExistingSweepsStayTheSameAcrossEdacVersions) {
   EXPECT_EQ(spec.cells[0].fingerprint, "43cdfffff2cb4b12");
 }
 
+TEST(Sweep, AKeyGivenTwiceIsRefusedWithBothLines) {
+  auto error_of = [](const std::string& name, const std::string& text) {
+    try {
+      sweep::load_sweep(write_sweep(name, text));
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string top = error_of("twice_top", "preset: edac/halfcheetah-medium\npreset: sac-n/hopper-medium\n"
+                                                "grid: {train_seed: [0]}\n");
+  EXPECT_NE(top.find(":2:1: key 'preset' is given twice (first at "), std::string::npos) << top;
+  const std::string cell = error_of("twice_run", "runs:\n  - {eta: 1, eta: 2}\n");
+  EXPECT_NE(cell.find("runs entry 1 key 'eta' is given twice"), std::string::npos) << cell;
+  const std::string grid = error_of("twice_grid", "grid:\n  train_seed: [0]\n  train_seed: [1]\n");
+  EXPECT_NE(grid.find("grid key 'train_seed' is given twice"), std::string::npos) << grid;
+}
+
+TEST(Sweep, ADatasetAConfigFileGivesIsMadeAbsoluteAsTheCellsOwn) {
+  const std::string config = ::testing::TempDir() + "/edac_sweep_with_dataset.yaml";
+  std::ofstream(config) << "env_name: halfcheetah-medium-v2\ndataset: data/hc.hdf5\n";
+  const auto spec = sweep::load_sweep(write_sweep("config_dataset", "config: " + config + "\ngrid: {train_seed: [0]}\n"));
+  ASSERT_EQ(spec.cells.size(), 1u);
+  EXPECT_EQ(spec.cells[0].config.dataset, (fs::current_path() / "data/hc.hdf5").lexically_normal().string());
+}
+
 TEST(Sweep, StepCountsResolveWithEachCellsUpdatesPerEpoch) {
   // max_timesteps in the base, num_updates_on_epoch in the grid: every cell trains 1500 updates.
   const auto spec = sweep::load_sweep(write_sweep("steps",

@@ -42,6 +42,20 @@ std::string key_text(const YAML::Node& key, const std::string& file) {
   return key.Scalar();
 }
 
+// YAML keeps the last of two equal keys in a mapping: a sweep file that says `preset:` or `eta:`
+// twice would run the second silently. Refused, naming both lines.
+void refuse_repeated_keys(const YAML::Node& map, const std::string& file, const std::string& context) {
+  std::map<std::string, std::string> first_at;
+  for (const auto& kv : map) {
+    if (!kv.first.IsScalar()) continue;  // key_text names it
+    const std::string key = kv.first.Scalar();
+    const auto [it, added] = first_at.emplace(key, where(file, kv.first));
+    if (!added)
+      throw Error(where(file, kv.first) + ": " + context + "key '" + printable(key) + "' is given twice (first at " +
+                  it->second + ")");
+  }
+}
+
 std::string scalar_text(const YAML::Node& value, const std::string& at, const std::string& key) {
   if (value.IsNull()) return "";
   if (!value.IsScalar())
@@ -68,6 +82,7 @@ void check_key(const std::string& key, const Placed& value, const std::string& c
 
 Entry read_entry(const YAML::Node& map, const std::string& file, const std::string& context) {
   if (!map.IsMap()) throw Error(where(file, map) + ": " + context + ": expected a mapping of config keys to values");
+  refuse_repeated_keys(map, file, context + " ");
   Entry entry;
   for (const auto& kv : map) {
     const std::string key = key_text(kv.first, file);
@@ -87,6 +102,7 @@ struct GridAxis {
 std::vector<GridAxis> read_grid(const YAML::Node& grid, const std::string& file) {
   if (!grid.IsMap()) throw Error(where(file, grid) + ": grid: expected a mapping of config keys to lists of values");
   if (grid.size() == 0) throw Error(where(file, grid) + ": grid is empty: give at least one key with a list of values");
+  refuse_repeated_keys(grid, file, "grid ");
   std::vector<GridAxis> axes;
   for (const auto& kv : grid) {
     GridAxis axis{key_text(kv.first, file), {}};
@@ -111,6 +127,7 @@ Resources read_resources(const YAML::Node& node, const std::string& file) {
   Resources r;
   if (!node) return r;
   if (!node.IsMap()) throw Error(where(file, node) + ": resources: expected a mapping");
+  refuse_repeated_keys(node, file, "resources ");
   for (const auto& kv : node) {
     const std::string key = key_text(kv.first, file);
     const std::string at = where(file, kv.second);
@@ -201,6 +218,9 @@ Cell resolve_cell(int index, const Entry& keys, const std::string& base_preset, 
   try {
     train::ResolvedConfig resolved = train::resolve_new_run(sources);
     cell.config = resolved.config;
+    // A dataset or data_dir a config file gives is made absolute as the cell's own are.
+    cell.config.dataset = absolute_from(cell.config.dataset, cwd);
+    cell.config.data_dir = absolute_from(cell.config.data_dir, cwd);
   } catch (const Error& e) {
     std::string message = name + ": " + e.what();
     // Which of the sweep file's lines set the key the message is about.
@@ -317,6 +337,7 @@ SweepSpec load_sweep_file(const std::string& path) {
   }
   if (!root.IsMap()) throw Error(path + ": a sweep file is a mapping (name, preset, config, base, grid, runs, resources)");
   const fs::path folder = fs::absolute(fs::path(path)).parent_path();
+  refuse_repeated_keys(root, path, "");
 
   std::string preset, config;
   Entry base;

@@ -46,7 +46,21 @@ void check_existing_runs(const SweepSpec& spec, const std::string& sweep_dir) {
   for (const Cell& cell : spec.cells) {
     const train::RunStatus s = train::read_run_status(run_dir_of(sweep_dir, cell.id));
     if (s.state == train::RunState::not_started || s.state == train::RunState::unreadable) continue;
-    if (train::config_fingerprint(s.config) == cell.fingerprint) continue;
+    if (train::config_fingerprint(s.config) == cell.fingerprint) {
+      // The data is not in the id (a path differs from machine to machine), so a run trained on
+      // another file than the cell now names would be skipped or resumed on its old data.
+      if (s.config.dataset != cell.config.dataset || s.config.data_dir != cell.config.data_dir) {
+        auto named = [](const train::TrainConfig& c) {
+          return !c.dataset.empty() ? "dataset " + c.dataset
+                                    : "the file of " + c.env_name + (c.data_dir.empty() ? "" : " in " + c.data_dir);
+        };
+        throw Error(s.dir + ": this run was trained on " + named(s.config) + ", but cell " + std::to_string(cell.index) +
+                    " (" + cell.label + ") of " + spec.path + " gives " + named(cell.config) +
+                    "; a run's scores belong to its data: choose another sweep directory (--dir) for the new data, "
+                    "or, if it is the same file moved, set dataset in " + s.dir + "/config.yaml to its new path");
+      }
+      continue;
+    }
     train::TrainConfig wanted = cell.config;
     train::resolve_defaults(wanted);
     throw Error(s.dir + ": this run directory holds another config than cell " + std::to_string(cell.index) + " (" +
