@@ -53,6 +53,16 @@ PreparedData prepare_data(const TrainConfig& c, const env::EnvSpec& spec) {
       throw Error(p.path + ": this is a " + dataset_env + " dataset, but env_name '" + c.env_name + "' evaluates " +
                   spec.name);
   }
+  // The task env_name names is the one the run is reported as (its directory, its published
+  // scores): a file of another D4RL kind would be filed, and compared, as that task.
+  const auto& kinds = data::dataset_kinds();
+  const std::string task_kind = data::parse_dataset_name(c.env_name).kind;
+  auto is_kind = [&](const std::string& k) { return std::find(kinds.begin(), kinds.end(), k) != kinds.end(); };
+  if (is_kind(ds.kind) && is_kind(task_kind) && ds.kind != task_kind)
+    throw Error(p.path + ": this is a " + ds.kind + " dataset (by its " +
+                (ds.metadata.count("kind") ? "metadata" : "file name") + "), but env_name '" + c.env_name +
+                "' names the " + task_kind + " task, which the run would be reported and compared as; set env_name to " +
+                spec.name + "-" + ds.kind + "-v2");
   try {
     data::validate(ds, data::ExpectedDims{spec.obs_dim, spec.act_dim, 0, 0}, c.max_action);
   } catch (const Error& e) {
