@@ -118,6 +118,16 @@ def main():
 
     reference = os.path.join(work, "reference")
     run([edac, "sweep", spec, "--jobs", "2", "--dir", reference])
+    # A run directory with files but no config.yaml (a copy that stopped early) is left alone.
+    first_id = sorted(statuses(edac, reference))[0]
+    partial = os.path.join(work, "partial")
+    kept = os.path.join(partial, "runs", first_id, "checkpoints", "step_000000040.safetensors")
+    os.makedirs(os.path.dirname(kept))
+    write(kept, "a checkpoint copied without its run's config.yaml")
+    out = run([edac, "sweep", spec, "--jobs", "2", "--dir", partial], check=False).stdout
+    if f"{first_id}: unreadable" not in out or "no config.yaml (a partial copy?)" not in out or not os.path.exists(kept):
+        fail(f"a run directory holding files but no config.yaml was not left alone:\n{out}")
+
     # The same sweep on another dataset file is refused in the same directory: a run's scores
     # belong to its data, and the data is not in the run id.
     copy = shutil.copy(dataset, os.path.join(work, "hc-copy.hdf5"))

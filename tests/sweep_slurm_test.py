@@ -6,7 +6,7 @@ metrics and final weights bit-identical to the same sweep run without interrupti
 local backend, the requeued run must have resumed from its checkpoint, and submitting the
 finished sweep again must submit nothing. Once squeue has forgotten the ended jobs, status
 must still give each run its Slurm state, from sacct. Requests above the cluster's limits and
-a missing sbatch are refused before anything is written.
+a missing sbatch, and a sweep directory with a space, are refused before anything is written.
 
 Usage: sweep_slurm_test.py EDAC REPO WORK
 Slurm's packages missing: installed with scripts/setup.sh --slurm --no-build (never skipped)."""
@@ -90,6 +90,11 @@ def main():
         r = run([edac, "sweep", too_big, "--backend", "slurm", "--dir", os.path.join(work, "too_big")], env, check=False)
         if r.returncode != 1 or "cpus_per_run = 64" not in r.stdout or os.path.exists(os.path.join(work, "too_big")):
             fail("a request above the cluster's CPUs was not refused cleanly before writing:\n" + r.stdout)
+        # A sweep directory that an #SBATCH line cannot carry (a space).
+        spaced = os.path.join(work, "with space")
+        r = run([edac, "sweep", spec, "--backend", "slurm", "--dir", spaced], env, check=False)
+        if r.returncode != 1 or "holds a space" not in r.stdout or os.path.exists(spaced):
+            fail("a sweep directory with a space was not refused cleanly before writing:\n" + r.stdout)
         # sbatch missing.
         bare = dict(env, PATH="/nonexistent")
         r = run([os.path.abspath(edac), "sweep", spec, "--backend", "slurm", "--dir", os.path.join(work, "nosbatch")],

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -246,6 +247,17 @@ std::string batch_script(const Manifest& m, const std::string& edac_binary, cons
 }
 
 SlurmPlan plan_slurm(const Manifest& m, const std::string& edac_binary, int max_parallel) {
+  // sbatch splits an #SBATCH line at whitespace, and a line break would end the block: the
+  // directory and the name go into those lines as they are, so they may hold neither.
+  auto unfit = [](const std::string& text) {
+    return std::any_of(text.begin(), text.end(), [](unsigned char c) { return std::isspace(c) || c < 0x20 || c == '"'; });
+  };
+  if (unfit(m.dir))
+    throw Error("the sweep directory '" + printable(m.dir) + "' holds a space, quote or control character, which "
+                "sbatch's #SBATCH lines cannot carry; choose another --dir for the Slurm backend");
+  if (unfit(m.name))
+    throw Error("the sweep name '" + printable(m.name) + "' holds a space, quote or control character, which "
+                "sbatch's #SBATCH lines cannot carry; set name: to one word");
   SlurmPlan plan;
   const auto jobs = submitted_jobs(m);
   std::map<std::string, std::string> queued;  // run id -> task
@@ -265,10 +277,16 @@ SlurmPlan plan_slurm(const Manifest& m, const std::string& edac_binary, int max_
   }
   if (plan.runs.empty()) return plan;
   const fs::path slurm_dir = fs::path(m.dir) / "slurm";
-  const std::string n = std::to_string(jobs.size() + 1);
-  const std::string stem = "submit-" + std::string(3 - std::min<std::size_t>(3, n.size()), '0') + n;
-  plan.tasks_file = (slurm_dir / (stem + ".tasks")).string();
-  plan.script_file = (slurm_dir / (stem + ".sh")).string();
+  // The next number whose files do not exist: a submission that jobs.jsonl did not record (its
+  // line lost) keeps its task list, which its array's pending tasks still read.
+  for (std::size_t k = jobs.size() + 1;; ++k) {
+    const std::string n = std::to_string(k);
+    const std::string stem = "submit-" + std::string(3 - std::min<std::size_t>(3, n.size()), '0') + n;
+    plan.tasks_file = (slurm_dir / (stem + ".tasks")).string();
+    plan.script_file = (slurm_dir / (stem + ".sh")).string();
+    std::error_code ec;
+    if (!fs::exists(plan.tasks_file, ec) && !fs::exists(plan.script_file, ec)) break;
+  }
   plan.script = batch_script(m, edac_binary, plan.tasks_file, static_cast<int>(plan.runs.size()), max_parallel);
   return plan;
 }

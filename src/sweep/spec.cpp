@@ -350,8 +350,10 @@ SweepSpec load_sweep_file(const std::string& path) {
     const std::string at = where(path, kv.second);
     if (key == "name") {
       spec.name = scalar_text(kv.second, at, key);
-      if (spec.name.empty() || spec.name.find('/') != std::string::npos || spec.name == "." || spec.name == "..")
-        throw Error(at + ": name '" + printable(spec.name) + "' must be a non-empty folder name without '/'");
+      if (spec.name.empty() || spec.name.find('/') != std::string::npos || spec.name == "." || spec.name == ".." ||
+          std::any_of(spec.name.begin(), spec.name.end(), [](unsigned char c) { return c < 0x20 || c == 0x7f; }))
+        throw Error(at + ": name '" + printable(spec.name) +
+                    "' must be a non-empty folder name without '/' or control characters");
     } else if (key == "preset") {
       preset = scalar_text(kv.second, at, key);
     } else if (key == "config") {

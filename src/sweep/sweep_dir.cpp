@@ -175,9 +175,20 @@ RunPlan plan_run(const ManifestRun& run) {
   switch (p.status.state) {
     case S::not_started: {
       // A directory without config.yaml: edac train was killed between making it and writing
-      // its config; it holds nothing a run wrote, so the run starts over in it.
+      // its config, so it holds nothing but the lock and the run starts over in it (--overwrite).
+      // Anything more (checkpoints of a copy that stopped before config.yaml) is left alone.
       std::error_code ec;
       p.action = fs::exists(run.run_dir, ec) ? Action::restart : Action::start;
+      if (p.action == Action::restart)
+        for (const auto& entry : fs::directory_iterator(run.run_dir, ec))
+          if (entry.path().filename() != ".lock") {
+            p.action = Action::unreadable;
+            p.status.state = S::unreadable;
+            p.status.reason = run.run_dir + " holds " + entry.path().filename().string() +
+                              " but no config.yaml (a partial copy?); nothing in it is removed: move it away, or "
+                              "copy its config.yaml, to train this run";
+            break;
+          }
       break;
     }
     case S::running: p.action = Action::running; break;
