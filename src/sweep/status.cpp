@@ -30,6 +30,10 @@ nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : 
 }  // namespace
 
 std::string StatusRow::state() const {
+  // A run's lock is seen in this machine's /proc/locks only: one running on another node of a
+  // cluster looks interrupted (or pending) from here, and Slurm's RUNNING tells it apart.
+  const bool stopped = status.state == train::RunState::interrupted || status.state == train::RunState::not_started;
+  if (stopped && slurm.rfind("RUNNING", 0) == 0) return "running";
   if (status.state == train::RunState::not_started) return "pending";
   return train::run_state_name(status.state);
 }
