@@ -1,7 +1,8 @@
 // edac.make_vec: n copies of an environment stepped together on worker threads (the engine's
 // ThreadPool) with the GIL released; copy i always on thread i mod threads (Schedule::by_thread),
 // so its simulation state stays in one core's cache from step to step. Episodes reset themselves when they end (the observation
-// returned is then the next episode's first; the last one is in info["final_observation"]).
+// returned is then the next episode's first; the last one is in info["final_observation"], and
+// that step's info in info["final_info"], as Gymnasium 0.29's vector envs give them).
 //
 // What a step holds the GIL for is kept small, since it is the serial part of every step: the
 // arrays it returns are made by NumPy's constructor alone, before the copies step, and filled
@@ -60,11 +61,13 @@ py::str mask_key(const py::str& key) {
 // The keys a vector step adds to the single env's (info_keys()), made once.
 struct VectorInfoKeys {
   const InfoKeys& k = info_keys();
-  py::str final_observation{"final_observation"};
+  py::str final_observation{"final_observation"}, final_info{"final_info"};
   py::str has_reward_forward = mask_key(k.reward_forward), has_reward_healthy = mask_key(k.reward_healthy),
           has_reward_ctrl = mask_key(k.reward_ctrl), has_x_position_before = mask_key(k.x_position_before),
           has_x_position = mask_key(k.x_position), has_x_velocity = mask_key(k.x_velocity),
-          has_unstable = mask_key(k.unstable), has_final_observation = mask_key(final_observation);
+          has_unstable = mask_key(k.unstable), has_final_observation = mask_key(final_observation),
+          has_final_info = mask_key(final_info);
+  py::object empty_array = py::module_::import("numpy").attr("empty");  // final_info's object array
 };
 const VectorInfoKeys& vector_info_keys() {
   static const VectorInfoKeys* keys = new VectorInfoKeys();  // never destroyed: Python may be gone at exit
@@ -181,6 +184,7 @@ class VectorEnv {
     const NewArray obs(F, {rows, cols}), final_obs(F, {rows, cols}), reward(F, {rows}), forward(F, {rows}),
         healthy(F, {rows}), ctrl(F, {rows}), x_before(F, {rows}), x_after(F, {rows}), terminated(B, {rows}),
         truncated(B, {rows}), unstable(B, {rows}), ended(B, {rows});
+    std::vector<int> final_steps(static_cast<std::size_t>(n), 0);  // an ended episode's length
     {
       py::gil_scoped_release release;
       pool_->run(static_cast<std::size_t>(n), [&](std::size_t i, int) {
@@ -197,6 +201,7 @@ class VectorEnv {
         x_after.doubles()[i] = r.x_after;
         double* final_row = final_obs.doubles() + i * D;
         if (r.done()) {
+          final_steps[i] = envs_[i]->elapsed_steps();
           std::copy(r.observation.begin(), r.observation.end(), final_row);
           r.observation = envs_[i]->reset(seeds_[i].next(std::nullopt));
         } else {
@@ -224,6 +229,24 @@ class VectorEnv {
     set_item(info, v.has_unstable, all_true_);
     set_item(info, v.final_observation, final_obs.array);
     set_item(info, v.has_final_observation, ended.array);
+    // Gymnasium 0.29's final_info: for a copy whose episode ended, the info dict the single env
+    // gives at that step; None for the others.
+    py::object final_info = v.empty_array(n, "object");
+    for (int i = 0; i < n; ++i) {
+      if (!ended.bools()[i]) continue;
+      py::dict d;
+      set_item(d, k.reward_forward, py::float_(forward.doubles()[i]));
+      set_item(d, k.reward_healthy, py::float_(healthy.doubles()[i]));
+      set_item(d, k.reward_ctrl, py::float_(ctrl.doubles()[i]));
+      set_item(d, k.x_position_before, py::float_(x_before.doubles()[i]));
+      set_item(d, k.x_position, py::float_(x_after.doubles()[i]));
+      set_item(d, k.x_velocity, py::float_(forward.doubles()[i]));
+      set_item(d, k.unstable, py::bool_(unstable.bools()[i]));
+      set_item(d, k.elapsed_steps, py::int_(final_steps[static_cast<std::size_t>(i)]));
+      final_info[py::int_(i)] = d;
+    }
+    set_item(info, v.final_info, final_info);
+    set_item(info, v.has_final_info, ended.array);
     return py::make_tuple(obs.array, reward.array, terminated.array, truncated.array, std::move(info));
   }
 

@@ -54,12 +54,15 @@ def test_make_vec_copies_equal_single_envs():
         obs, rewards, terminated, truncated, info = vec.step(actions)
         assert obs.shape == (n, 11) and rewards.shape == (n,) and terminated.dtype == np.bool_
         for i, env in enumerate(singles):
-            o, r, term, trunc, _ = env.step(actions[i])
+            o, r, term, trunc, single_info = env.step(actions[i])
             assert r == rewards[i] and term == terminated[i] and trunc == truncated[i]
             if term or trunc:
                 ends += 1
                 assert info["_final_observation"][i] and np.array_equal(info["final_observation"][i], o)
+                assert info["_final_info"][i] and info["final_info"][i] == single_info
                 o, _ = env.reset()  # the next episode of the same seed, as the vector env's copy
+            else:
+                assert info["final_info"][i] is None and not info["_final_info"][i]
             assert np.array_equal(obs[i], o)
     assert ends > n
 

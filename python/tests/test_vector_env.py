@@ -67,9 +67,10 @@ def test_info_has_gymnasiums_vector_layout():
     vec.reset(seed=0)
     _, rewards, _, _, info = vec.step(np.zeros((2, 3)))
     for key in ["reward_forward", "reward_healthy", "reward_ctrl", "x_position_before", "x_position", "x_velocity",
-                "unstable", "final_observation"]:
+                "unstable", "final_observation", "final_info"]:
         assert info[key].shape[0] == 2 and info["_" + key].shape == (2,) and info["_" + key].dtype == np.bool_
-    assert info["_reward_forward"].all() and not info["_final_observation"].any()
+    assert info["_reward_forward"].all() and not info["_final_observation"].any() and not info["_final_info"].any()
+    assert info["final_info"].dtype == object and list(info["final_info"]) == [None, None]
     assert np.array_equal(rewards, info["reward_forward"] + info["reward_healthy"] + info["reward_ctrl"])
 
 
