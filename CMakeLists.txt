@@ -93,6 +93,8 @@ add_library(edac_policy STATIC
 )
 add_library(edac::policy ALIAS edac_policy)
 set_target_properties(edac_policy PROPERTIES EXPORT_NAME policy POSITION_INDEPENDENT_CODE ON)
+# The public header needs C++20 (std::span): an outside project linking edac::policy gets it.
+target_compile_features(edac_policy PUBLIC cxx_std_20)
 target_include_directories(edac_policy PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated/include>

@@ -39,7 +39,7 @@ mkdir -p "$tmp/outside"
 cat > "$tmp/outside/CMakeLists.txt" <<'CMAKE'
 cmake_minimum_required(VERSION 3.25)
 project(outside LANGUAGES CXX)
-set(CMAKE_CXX_STANDARD 20)
+# No CMAKE_CXX_STANDARD: linking edac::policy must bring the C++20 its header needs.
 find_package(edac 0.1 REQUIRED)
 add_executable(act main.cpp)
 target_link_libraries(act PRIVATE edac::policy)

@@ -8,10 +8,13 @@
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <thread>
 
 #include "core/data_file.h"
 #include "core/error.h"
 #include "core/rng.h"
+#include "env/rollout.h"
+#include "eval/actor_policy.h"
 #include "nn/actor.h"
 #include "policy/actor_file.h"
 
@@ -73,6 +76,38 @@ TEST(PolicyApi, BadInputIsAnExceptionWithTheReason) {
   EXPECT_THROW(Policy::load(path + ".missing"), std::runtime_error);
 }
 
+TEST(PolicyApi, OnePolicyServesSeveralThreadsAndAMovedFromOneThrows) {
+  nn::TanhGaussianActor<float> actor(17, 6, {64, 64});
+  const Policy policy = Policy::load(saved_actor(actor));
+  std::vector<std::vector<float>> observations(400, std::vector<float>(17));
+  for (std::size_t k = 0; k < observations.size(); ++k)
+    for (int i = 0; i < 17; ++i) observations[k][i] = std::sin(0.37f * float(k) + 0.11f * float(i));
+  std::vector<std::vector<float>> alone;
+  for (const auto& obs : observations) alone.push_back(policy.act(obs));
+  // Four threads acting on the one shared policy get the very actions it gives one at a time.
+  std::vector<int> wrong(4, 0);
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&, t] {
+      std::vector<float> action(6);
+      for (int round = 0; round < 5; ++round)
+        for (std::size_t k = 0; k < observations.size(); ++k) {
+          policy.act(observations[k], action);
+          wrong[t] += action != alone[k];
+        }
+    });
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(wrong, std::vector<int>(4, 0));
+
+  Policy moved = Policy::load(saved_actor(actor));
+  const Policy taken = std::move(moved);
+  EXPECT_EQ(taken.act(observations[0]), alone[0]);
+  EXPECT_THROW(moved.act(observations[0]), std::runtime_error);  // NOLINT(bugprone-use-after-move)
+  EXPECT_THROW(Policy copy = moved, std::runtime_error);          // NOLINT(bugprone-use-after-move)
+  moved = taken;  // assigning makes it whole again
+  EXPECT_EQ(moved.act(observations[0]), alone[0]);
+}
+
 // run_episode is reset + act + step until done, with the callback after every step.
 TEST(PublicEnv, RunEpisodeIsTheStepLoop) {
   nn::TanhGaussianActor<float> actor(11, 3, {16});
@@ -106,6 +141,14 @@ TEST(PublicEnv, RunEpisodeIsTheStepLoop) {
   }
   EXPECT_EQ(steps, r.length);
   EXPECT_DOUBLE_EQ(manual_return, r.episode_return);
+
+  // With episode_seed, the episodes of `edac eval --seed S`: the engine's evaluation gives the same.
+  const env::EvaluationResult eval = eval::evaluate_actor(actor, "hopper", 2, 9, 1);
+  for (int j = 0; j < 2; ++j) {
+    const EpisodeResult e = run_episode(env, policy, episode_seed(9, j));
+    EXPECT_DOUBLE_EQ(e.episode_return, eval.episodes[j].episode_return) << "episode " << j;
+    EXPECT_EQ(e.length, eval.episodes[j].length);
+  }
 
   nn::TanhGaussianActor<float> wrong(17, 6, {8});
   EXPECT_THROW(run_episode(env, Policy::load(saved_actor(wrong)), 0), std::runtime_error);

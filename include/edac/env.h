@@ -9,8 +9,8 @@
 //   edac::EpisodeResult r = edac::run_episode(env, policy, /*seed=*/0);
 //   // r.episode_return, r.length, r.normalized_score (D4RL's 100 · (R − random) / (expert − random))
 //
-// run_episode is the same rollout `edac eval` uses, so the same policy file and seed give the
-// same episode. Errors throw std::runtime_error with the reason. These come with the edac
+// run_episode is the same rollout `edac eval` uses: `edac eval --seed S` resets its episode j
+// with episode_seed(S, j), so run_episode(env, policy, episode_seed(S, j)) is that episode. Errors throw std::runtime_error with the reason. These come with the edac
 // engine (MuJoCo): inside the edac build, link edac_engine; the installed edac::policy alone
 // has no environments.
 #pragma once
@@ -81,5 +81,9 @@ class Env {
 // One episode from env.reset(seed) until it terminates or is truncated, acting with the
 // policy's deterministic action; `on_step` (optional) runs after every step.
 EpisodeResult run_episode(Env& env, const Policy& policy, std::uint64_t seed, const StepCallback& on_step = {});
+
+// The reset seed of episode `episode` (0, 1, ...) of `edac eval --seed seed` (and of `edac env
+// run`, `edac render`, the Python env's reset(seed=seed) followed by reset()s).
+std::uint64_t episode_seed(std::uint64_t seed, int episode);
 
 }  // namespace edac

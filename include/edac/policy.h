@@ -7,16 +7,16 @@
 //
 // Errors (a missing or malformed file, metadata that does not describe exactly the tensors
 // the file holds, a non-finite weight, an observation of the wrong length or with non-finite
-// values) throw std::runtime_error with the reason. A Policy is not thread-safe: give each
-// thread its own copy.
+// values) throw std::runtime_error with the reason. A moved-from Policy may only be assigned
+// to or destroyed; anything else throws.
 //
-// Threads: the policy sets no global thread state. Its matrix products are oneDNN's sgemm,
-// whose threading runtime is OpenMP, so each act() uses the calling thread's OpenMP settings
-// (OMP_NUM_THREADS, or what the application set with omp_set_num_threads). One observation is
-// a small product, fastest on one thread: an application that acts from several threads at
-// once, or wants no OpenMP worker threads, calls omp_set_num_threads(1) on those threads (or
-// runs with OMP_NUM_THREADS=1). With one thread the actions equal edac's own evaluation (and
-// `edac act`) bit for bit; with more, oneDNN may sum in another order and the last bits differ.
+// Threads: act() may be called from several threads at once on one Policy; the calls take
+// turns on its one workspace (a mutex, uncontended from one thread). For actions computed in
+// parallel, give each thread its own copy: copies share nothing. act() with an action buffer
+// allocates nothing after the first call. Each act() computes on the calling thread alone:
+// edac runs oneDNN's products on one OpenMP thread and gives the application its own OpenMP
+// setting back after each call, so the actions equal edac's own evaluation (and `edac act`)
+// bit for bit whatever the application's threading.
 //
 // Building against it: find_package(edac) and link edac::policy (docs/install.md); inside the
 // edac build tree, the target edac_policy.

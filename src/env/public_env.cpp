@@ -78,4 +78,6 @@ EpisodeResult run_episode(Env& env, const Policy& policy, std::uint64_t seed, co
   return {r.episode_return, r.length, r.normalized_score};
 }
 
+std::uint64_t episode_seed(std::uint64_t seed, int episode) { return env::episode_seed(seed, episode); }
+
 }  // namespace edac

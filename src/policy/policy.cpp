@@ -2,6 +2,7 @@
 #include <edac/policy.h>
 
 #include <cmath>
+#include <mutex>
 
 #include "core/error.h"
 #include "nn/actor.h"
@@ -11,6 +12,8 @@ namespace edac {
 
 struct Policy::Impl {
   nn::TanhGaussianActor<float> actor;
+  // act() is const and callable from several threads: they take turns on the one workspace.
+  mutable std::mutex ws_lock;
   mutable nn::ActorWorkspace<float> ws;
   std::map<std::string, std::string> metadata;
   Impl(nn::TanhGaussianActor<float> a, std::map<std::string, std::string> m)
@@ -18,10 +21,19 @@ struct Policy::Impl {
   Impl(const Impl& o) : actor(o.actor), ws(actor, 1), metadata(o.metadata) {}
 };
 
+namespace {
+// A moved-from Policy holds nothing; using it is an error, not a null dereference.
+template <class ImplPtr>
+auto& live(const ImplPtr& impl) {
+  if (!impl) throw Error("policy: this edac::Policy was moved from; assign a loaded one to it first");
+  return *impl;
+}
+}  // namespace
+
 Policy::Policy(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
-Policy::Policy(const Policy& other) : impl_(std::make_unique<Impl>(*other.impl_)) {}
+Policy::Policy(const Policy& other) : impl_(std::make_unique<Impl>(live(other.impl_))) {}
 Policy& Policy::operator=(const Policy& other) {
-  if (this != &other) impl_ = std::make_unique<Impl>(*other.impl_);
+  if (this != &other) impl_ = std::make_unique<Impl>(live(other.impl_));
   return *this;
 }
 Policy::Policy(Policy&&) noexcept = default;
@@ -34,9 +46,9 @@ Policy Policy::load(const std::string& path) {
   return Policy(std::make_unique<Impl>(std::move(actor), std::move(metadata)));
 }
 
-int Policy::observation_dim() const { return impl_->actor.obs_dim; }
-int Policy::action_dim() const { return impl_->actor.act_dim; }
-const std::map<std::string, std::string>& Policy::metadata() const { return impl_->metadata; }
+int Policy::observation_dim() const { return live(impl_).actor.obs_dim; }
+int Policy::action_dim() const { return live(impl_).actor.act_dim; }
+const std::map<std::string, std::string>& Policy::metadata() const { return live(impl_).metadata; }
 
 void Policy::act(std::span<const float> observation, std::span<float> action) const {
   if (static_cast<int>(observation.size()) != observation_dim())
@@ -47,7 +59,9 @@ void Policy::act(std::span<const float> observation, std::span<float> action) co
                 std::to_string(action_dim()));
   for (std::size_t i = 0; i < observation.size(); ++i)
     if (!std::isfinite(observation[i])) throw Error("policy: observation[" + std::to_string(i) + "] is not finite");
-  nn::actor_deterministic(impl_->actor, 1, observation.data(), impl_->ws, action.data());
+  const Impl& impl = live(impl_);
+  const std::lock_guard<std::mutex> turn(impl.ws_lock);
+  nn::actor_deterministic(impl.actor, 1, observation.data(), impl.ws, action.data());
 }
 
 std::vector<float> Policy::act(std::span<const float> observation) const {
