@@ -146,6 +146,16 @@ if(NOT len EQUAL 6 OR bad1 EQUAL -1 OR bad3 EQUAL -1)
   message(FATAL_ERROR "act printed: ${out}")
 endif()
 
+# Output that cannot be written (a full disk behind stdout) is an error, not exit 0.
+if(EXISTS /dev/full)
+  execute_process(COMMAND ${EDAC} act ${WORK}/policy.safetensors INPUT_FILE ${WORK}/obs.jsonl
+                  RESULT_VARIABLE rc OUTPUT_FILE /dev/full ERROR_VARIABLE err)
+  expect_error("act into a full disk" "writing the output failed")
+  execute_process(COMMAND ${EDAC} eval ${WORK}/policy.safetensors --episodes 1 --json
+                  RESULT_VARIABLE rc OUTPUT_FILE /dev/full ERROR_VARIABLE err)
+  expect_error("eval --json into a full disk" "writing the output failed")
+endif()
+
 # --print-config shows what a preset plus overrides resolve to, without running.
 edac(train --preset sac-n/hopper-medium --batch_size 512 --print-config)
 expect_ok("print-config")

@@ -114,7 +114,7 @@ void add_bench_update(CLI::App& bench, Commands& out) {
   cmd->add_option("--seconds", o.seconds, "Timed seconds after warm-up")->capture_default_str()->check(positive());
   cmd->add_option("--reduction", o.reduction, "Ensemble reduction: min, mean, mean-K, median, softmin-T")->capture_default_str();
   cmd->add_option("--order", o.order, "Update order: official or corl")->capture_default_str();
-  cmd->add_option("--seed", o.seed, "Seed")->capture_default_str();
+  cmd->add_option("--seed", o.seed, "Seed")->capture_default_str()->check(non_negative());
   cmd->add_option("--precision", o.precision, "GEMM inputs: fp32 or bf16")->capture_default_str()
       ->check(precision_choice());
   cmd->add_flag("--json", a->json, "Print one JSON object");

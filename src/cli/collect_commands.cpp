@@ -123,7 +123,7 @@ void add_collect_train(CLI::App& collect_cmd, Commands& out) {
   a->out = cmd->add_option("--out", o.out_dir, "Run directory (must not exist unless --overwrite)");
   a->threads = cmd->add_option("--threads", o.threads, "Threads (0 = all cores)")->capture_default_str();
   a->fixed_by_the_run = {
-      cmd->add_option("--seed", o.seed, "Seed")->capture_default_str(),
+      cmd->add_option("--seed", o.seed, "Seed")->capture_default_str()->check(non_negative()),
       cmd->add_option("--start-steps", o.start_steps, "Uniform-random warm-up steps")->capture_default_str()->check(non_negative()),
       cmd->add_option("--buffer-size", o.buffer_size, "Replay capacity: updates sample from the newest this many transitions (rlkit's 1e6)")->capture_default_str()->check(positive()),
       cmd->add_option("--checkpoint-every", o.checkpoint_every, "Steps between evaluated checkpoints")->capture_default_str()->check(positive()),
@@ -154,7 +154,7 @@ void add_collect_select(CLI::App& collect_cmd, Commands& out) {
   cmd->add_option("--finalists", o->finalists, "Checkpoints nearest each target, estimated again by the dataset each makes")->capture_default_str()->check(positive());
   cmd->add_option("--dataset-rows", o->dataset_rows, "Rows of that dataset (as collect dataset --size)")->capture_default_str()->check(CLI::Range(std::int64_t{2}, std::int64_t{1} << 40));
   cmd->add_option("--dataset-seed", o->dataset_seed, "Seed of that dataset (as collect dataset --seed)")->capture_default_str();
-  cmd->add_option("--seed", o->seed, "Seed of the first estimates' episodes")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of the first estimates' episodes")->capture_default_str()->check(non_negative());
   cmd->add_option("--threads", o->threads, "Threads (0 = all cores); the result does not depend on it")->capture_default_str();
   out.push_back({cmd, [o, medium, expert, medium_option, expert_option] {
                    if (medium_option->count() > 0) o->targets.medium_return = *medium;
@@ -170,7 +170,7 @@ void add_collect_dataset(CLI::App& collect_cmd, Commands& out) {
   cmd->add_option("kind", o->kind, "random, medium, expert, medium-expert, medium-replay, full-replay")->required();
   cmd->add_option("--out", o->out, "Output HDF5 file (must not exist unless --overwrite)")->required();
   cmd->add_option("--size", o->size, "Rows (medium-expert: twice this)")->capture_default_str()->check(positive());
-  cmd->add_option("--seed", o->seed, "Seed")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed")->capture_default_str()->check(non_negative());
   cmd->add_option("--medium-policy", o->medium_policy, "Actor file of the medium policy (default: the shipped policies/<env>/medium.safetensors)");
   cmd->add_option("--expert-policy", o->expert_policy, "Actor file of the expert policy (default: the shipped policies/<env>/expert.safetensors)");
   cmd->add_option("--run", o->run_dir, "A collect train directory (replay kinds)");

@@ -128,7 +128,7 @@ void add_dashboard_commands(CLI::App& root, Commands& out) {
   render_cmd->add_option("--episodes", render_args->video.episodes, "Episodes, one after another")->capture_default_str()->check(positive());
   render_cmd->add_option("--width", render_args->video.width, "Width in pixels (even)")->capture_default_str()->check(CLI::Range(16, 4096));
   render_cmd->add_option("--height", render_args->video.height, "Height in pixels (even)")->capture_default_str()->check(CLI::Range(16, 4096));
-  render_cmd->add_option("--seed", render_args->video.seed, "Seed (episode j is reset from it, as edac eval)")->capture_default_str();
+  render_cmd->add_option("--seed", render_args->video.seed, "Seed (episode j is reset from it, as edac eval)")->capture_default_str()->check(non_negative());
   out.push_back({render_cmd, [render_args] { return run_render(*render_args); }});
 }
 

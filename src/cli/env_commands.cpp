@@ -141,7 +141,7 @@ void add_env_commands(CLI::App& root, Commands& out) {
   run->add_option("name", run_args->name, "halfcheetah, hopper, walker2d or a D4RL id")->required();
   run->add_option("--policy", run_args->policy, "random or zero")->capture_default_str();
   run->add_option("--episodes", run_args->episodes, "Episodes")->capture_default_str()->check(positive());
-  run->add_option("--seed", run_args->seed, "Seed (episode j is reset from it)")->capture_default_str();
+  run->add_option("--seed", run_args->seed, "Seed (episode j is reset from it)")->capture_default_str()->check(non_negative());
   run->add_option("--envs", run_args->envs, "Parallel env copies (0 = all cores); results do not depend on it")
       ->capture_default_str()
       ->check(non_negative());

@@ -1,6 +1,9 @@
 // edac: the command line. Each command group (cli/*_commands.cpp) parses its flags, calls one
 // function of a lower layer and prints. Errors: "edac: error: ..." and exit 1; usage errors
 // exit 2.
+#include <cstring>
+#include <cstdio>
+#include <cerrno>
 #include <CLI/CLI.hpp>
 #include <iostream>
 #include <new>
@@ -76,9 +79,21 @@ int main(int argc, char** argv) {
     std::cerr << "edac: error: " << e.what() << "\n(run with --help for usage)\n";
     return 2;
   }
+  // What a command printed must have reached its reader: a full disk or a closed pipe behind
+  // stdout (edac act > out.jsonl, edac eval --json | ...) is an error, not exit 0.
+  auto output_written = [](int code) {
+    std::cout.flush();
+    if (!std::cout.good() || std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      const int error = errno;
+      std::cerr << "edac: error: writing the output failed" << (error != 0 ? std::string(": ") + std::strerror(error) : "")
+                << "\n";
+      return code == 0 ? 1 : code;
+    }
+    return code;
+  };
   try {
     for (const edac::cli::Command& command : commands)
-      if (command.app->parsed()) return command.run();
+      if (command.app->parsed()) return output_written(command.run());
   } catch (const edac::Error& e) {
     std::cerr << "edac: error: " << e.what() << "\n";
     return 1;

@@ -8,6 +8,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "cli/command.h"
@@ -52,10 +53,14 @@ int run_export(const ExportArgs& a) {
   if (fs::exists(a.out, ec) && !a.overwrite) throw Error(a.out + " already exists (use --overwrite to replace it)");
   std::map<std::string, std::string> meta;
   const nn::TanhGaussianActor<float> actor = policy::load_actor(path, &meta);
-  // The actor file keeps what describes the policy, not the run's internals.
+  // The actor file keeps what describes the policy (an actor file's own steps, returns and
+  // selection among them), not a checkpoint's training internals, nor what the writer sets
+  // itself (the layout, the checksum).
   std::map<std::string, std::string> kept;
-  for (const char* key : {"env", "task", "algorithm", "normalized_score", "edac_version", "dataset"})
-    if (meta.count(key)) kept[key] = meta[key];
+  static const std::set<std::string> internal{"config", "config_fingerprint", "dataset_fingerprint", "checksum",
+                                              "format", "obs_dim", "act_dim", "hidden", "max_action", "kind"};
+  for (const auto& [key, value] : meta)
+    if (!internal.count(key) && key.rfind("run.", 0) != 0 && key.rfind("learner.", 0) != 0) kept[key] = value;
   if (meta.count("run.updates")) kept["updates"] = meta["run.updates"];
   kept["exported_from"] = path;
   policy::save_actor(a.out, actor, kept);
@@ -80,6 +85,10 @@ int run_eval(const EvalArgs& a) {
   const std::string env = !a.env.empty() ? a.env : meta.count("env") ? meta["env"] : "";
   if (env.empty()) throw Error(path + ": the file names no env; pass --env NAME");
   const auto spec = env::env_spec(env);
+  // Walker2d and HalfCheetah have the same sizes: the file's own env decides which robot it drives.
+  if (!a.env.empty() && meta.count("env") && env::resolve_env_name(meta["env"]) != spec.name)
+    throw Error(path + ": the policy was trained on " + env::resolve_env_name(meta["env"]) +
+                " (its metadata), not " + spec.name + "; leave out --env to evaluate it there");
   if (spec.obs_dim != actor.obs_dim || spec.act_dim != actor.act_dim)
     throw Error(path + ": the policy is for obs " + std::to_string(actor.obs_dim) + " / act " +
                 std::to_string(actor.act_dim) + ", but " + spec.name + " has " + std::to_string(spec.obs_dim) +
@@ -127,7 +136,7 @@ void add_policy_commands(CLI::App& root, Commands& out) {
   eval_cmd->add_flag("--best", ev->best, "With a run directory: its best checkpoint");
   eval_cmd->add_option("--env", ev->env, "Environment (default: the file's metadata)");
   eval_cmd->add_option("--episodes", ev->episodes, "Episodes")->capture_default_str()->check(positive());
-  eval_cmd->add_option("--seed", ev->seed, "Seed (CORL's eval_seed is 42)")->capture_default_str();
+  eval_cmd->add_option("--seed", ev->seed, "Seed (CORL's eval_seed is 42)")->capture_default_str()->check(non_negative());
   eval_cmd->add_option("--envs", ev->envs, "Parallel env copies (0 = all cores)")->capture_default_str();
   eval_cmd->add_flag("--stochastic", ev->stochastic, "Sample actions instead of tanh(mean)");
   eval_cmd->add_flag("--json", ev->json, "Print one JSON object");

@@ -55,7 +55,12 @@ void read_observation(std::string_view line, std::vector<float>& observation) {
     return true;
   };
   nlohmann::json in = nlohmann::json::parse(line, limit_depth);
-  if (in.is_object() && in.contains("observation")) {
+  if (in.is_object()) {
+    // {"observation": [...]} and nothing else: a misspelt or extra key is named, not ignored.
+    for (const auto& [key, value] : in.items())
+      if (key != "observation")
+        throw Error("unknown key '" + printable(key) + "' (an object line is {\"observation\": [...]})");
+    if (!in.contains("observation")) throw Error("an object line needs the key \"observation\": {\"observation\": [...]}");
     nlohmann::json inner = std::move(in["observation"]);
     in = std::move(inner);
   }

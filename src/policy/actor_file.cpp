@@ -94,7 +94,11 @@ io::TensorFile actor_tensors(const nn::TanhGaussianActor<float>& actor, std::map
   f.metadata["obs_dim"] = std::to_string(actor.obs_dim);
   f.metadata["act_dim"] = std::to_string(actor.act_dim);
   f.metadata["hidden"] = join(std::vector<int>(s.sizes.begin() + 1, s.sizes.end() - 1));
-  f.metadata["max_action"] = std::to_string(actor.max_action);
+  // The shortest text that reads back to the same float (std::to_string's six decimals would
+  // turn 1e-7 into "0.000000", a file that cannot be read back).
+  char max_action[32];
+  const auto written = std::to_chars(max_action, max_action + sizeof max_action, actor.max_action);
+  f.metadata["max_action"] = std::string(max_action, written.ptr);
   const float* p = actor.params.data();
   for (int l = 0; l < s.num_hidden(); ++l) {
     const int in = s.sizes[l], out = s.sizes[l + 1];
