@@ -1,13 +1,32 @@
 // Shared pieces of the tests: small configurations, random batches, finite differences.
 #pragma once
+#include <gtest/gtest.h>
+
 #include <cmath>
+#include <exception>
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "algo/sac_n.h"
+#include "core/error.h"
 #include "core/rng.h"
 
 namespace edac::testing {
+
+// The message of the edac::Error `action` throws; "" when it succeeds. Any other exception
+// type fails the test: every bad input is to be an edac::Error with its reason.
+inline std::string error_of(const std::function<void()>& action) {
+  try {
+    action();
+  } catch (const Error& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not an edac::Error: " << e.what();
+    return e.what();
+  }
+  return "";
+}
 
 inline algo::SacNConfig small_config(int N = 4, double eta = 0.0, int B = 5) {
   algo::SacNConfig c;

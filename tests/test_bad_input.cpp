@@ -12,15 +12,7 @@
 namespace edac {
 namespace {
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::error_of;
 
 TEST(BadInput, InvalidConfigsNameTheField) {
   ThreadPool pool(1, nn::init_kernel_thread);

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "core/data_file.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "data/d4rl.h"
@@ -18,9 +19,12 @@
 #include "collect/collect.h"
 #include "policy/actor_file.h"
 #include "io/safetensors.h"
+#include "helpers.h"
 
 namespace edac {
 namespace {
+
+using testing::error_of;
 
 namespace fs = std::filesystem;
 
@@ -281,6 +285,37 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   EXPECT_EQ(data::read_d4rl(o.out).rewards.back(), capped_buffer.rewards[static_cast<std::size_t>(capped_medium_step - 1)]);
   o.run_dir = run_dir.string();
 
+  // A replay file is its run's: the run's seed in its metadata, and no other env's data.
+  o.kind = "full-replay";
+  o.seed = 7;
+  o.out = (dir / "full_seed.hdf5").string();
+  collect::collect_dataset(o);
+  EXPECT_EQ(data::read_d4rl(o.out).metadata.at("seed"), "0");  // tiny_train's seed, not 7
+  o.seed = 0;
+  o.env = "walker2d";
+  o.out = (dir / "full_walker.hdf5").string();
+  EXPECT_NE(error_of([&] { collect::collect_dataset(o); }).find("a hopper run (its collect.json), not walker2d"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(o.out));
+  // A behaviour policy drives the robot its metadata names, even where another has its sizes.
+  o.kind = "medium";
+  o.medium_policy = data_file("policies/halfcheetah/medium.safetensors");
+  EXPECT_NE(error_of([&] { collect::collect_dataset(o); }).find("was trained on halfcheetah (its metadata), not walker2d"),
+            std::string::npos);
+  o.env = "hopper";
+  o.medium_policy = (run_dir / "medium.safetensors").string();
+  // A collect.json whose medium step lies past its buffer (files of two runs) is refused, not read past the end.
+  {
+    nlohmann::json summary;
+    std::ifstream(run_dir / "collect.json") >> summary;
+    summary["medium_step"] = 99999;
+    std::ofstream(run_dir / "collect.json") << summary.dump();
+  }
+  o.kind = "medium-replay";
+  o.out = (dir / "mr_past.hdf5").string();
+  EXPECT_NE(error_of([&] { collect::collect_dataset(o); }).find("medium_step 99999 is past the 2500 rows of buffer.hdf5"),
+            std::string::npos);
+
   // Without a policy file, the shipped expert is used (found from any working directory).
   o.kind = "expert";
   o.expert_policy.clear();
@@ -289,6 +324,21 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   EXPECT_EQ(data::read_d4rl(o.out).metadata.at("policy"), "expert.safetensors");
   o.kind = "superb";
   EXPECT_THROW(collect::collect_dataset(o), Error);
+}
+
+TEST(CollectTrain, OverwriteLeavesNothingOfTheOldRun) {
+  const auto dir = fresh_dir("overwrite");
+  collect::collect_train(tiny_train(dir, 2), extreme_targets());
+  ASSERT_TRUE(fs::exists(dir / "policies/step_000002500.safetensors"));
+  auto shorter = tiny_train(dir, 2);
+  shorter.steps = 1000;
+  shorter.overwrite = true;
+  const auto r = collect::collect_train(shorter, extreme_targets());
+  std::vector<std::string> policies;
+  for (const auto& entry : fs::directory_iterator(dir / "policies")) policies.push_back(entry.path().filename().string());
+  EXPECT_EQ(policies, std::vector<std::string>{"step_000001000.safetensors"});
+  EXPECT_LE(r.selection.medium.chosen.step, 1000);
+  EXPECT_EQ(data::read_d4rl((dir / "buffer.hdf5").string()).rows, 1000);
 }
 
 TEST(SelectPolicies, ChoosesByTheReturnOfTheDataEachCheckpointMakes) {

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "helpers.h"
 #include "core/rng.h"
 #include "data/d4rl.h"
 #include "data/dataset.h"
@@ -57,19 +58,7 @@ struct TestDir {
   fs::path operator/(const std::string& name) const { return path / name; }
 };
 
-// The message of the edac::Error `action` throws; "" when it succeeds. Any other exception
-// type fails the test.
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not an edac::Error: " << e.what();
-    return e.what();
-  }
-  return "";
-}
+using testing::error_of;
 
 
 // A file written with the raw HDF5 API (contiguous datasets, as h5py writes without options).

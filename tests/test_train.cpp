@@ -27,14 +27,7 @@ namespace {
 
 using train::TrainConfig;
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+using testing::error_of;
 
 TrainConfig from_yaml(const std::string& text, std::vector<std::string>* notes_out = nullptr) {
   TrainConfig c;

@@ -169,14 +169,21 @@ void add_collect_dataset(CLI::App& collect_cmd, Commands& out) {
   cmd->add_option("env", o->env, "halfcheetah, hopper or walker2d")->required();
   cmd->add_option("kind", o->kind, "random, medium, expert, medium-expert, medium-replay, full-replay")->required();
   cmd->add_option("--out", o->out, "Output HDF5 file (must not exist unless --overwrite)")->required();
-  cmd->add_option("--size", o->size, "Rows (medium-expert: twice this)")->capture_default_str()->check(positive());
-  cmd->add_option("--seed", o->seed, "Seed")->capture_default_str()->check(non_negative());
+  CLI::Option* size = cmd->add_option("--size", o->size, "Rows (medium-expert: twice this)")->capture_default_str()->check(positive());
+  CLI::Option* seed = cmd->add_option("--seed", o->seed, "Seed (medium-expert: its expert half uses seed + 1)")
+                          ->capture_default_str()->check(non_negative());
   cmd->add_option("--medium-policy", o->medium_policy, "Actor file of the medium policy (default: the shipped policies/<env>/medium.safetensors)");
   cmd->add_option("--expert-policy", o->expert_policy, "Actor file of the expert policy (default: the shipped policies/<env>/expert.safetensors)");
   cmd->add_option("--run", o->run_dir, "A collect train directory (replay kinds)");
   cmd->add_option("--envs", o->num_envs, "Parallel env copies (0 = all cores); the data does not depend on it")->capture_default_str();
   cmd->add_flag("--overwrite", o->overwrite, "Replace an existing file");
-  out.push_back({cmd, [o] { return run_collect_dataset(*o); }});
+  out.push_back({cmd, [o, size, seed] {
+                   // A replay file is its run's buffer, made by that run's seed: nothing to choose.
+                   if ((o->kind == "medium-replay" || o->kind == "full-replay") && (size->count() > 0 || seed->count() > 0))
+                     throw Error(std::string(size->count() > 0 ? "--size" : "--seed") + " does not apply to " +
+                                 o->kind + ": the file is the --run's buffer, by the run's own seed");
+                   return run_collect_dataset(*o);
+                 }});
 }
 
 }  // namespace

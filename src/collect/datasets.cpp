@@ -39,6 +39,10 @@ BehaviourPolicy load_behaviour_policy(const std::string& path, const env::EnvSpe
   BehaviourPolicy p;
   p.path = path;
   p.actor = policy::load_actor(path, &p.metadata);
+  // Walker2d and HalfCheetah share sizes: the policy's own env says which robot it drives.
+  if (p.metadata.count("env") && env::resolve_env_name(p.metadata["env"]) != s.name)
+    throw Error(path + ": the policy was trained on " + env::resolve_env_name(p.metadata["env"]) +
+                " (its metadata), not " + s.name);
   if (p.actor.obs_dim != s.obs_dim || p.actor.act_dim != s.act_dim)
     throw Error(path + ": the policy is for obs " + std::to_string(p.actor.obs_dim) + " / act " +
                 std::to_string(p.actor.act_dim) + ", but " + s.name + " has " + std::to_string(s.obs_dim) + " / " +
@@ -146,11 +150,16 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
     out.metadata = base_metadata(env_name, o.kind, o.seed);
     out.metadata["medium_policy"] = fs::path(medium.path).filename().string();
     out.metadata["expert_policy"] = fs::path(expert.path).filename().string();
+    out.metadata["expert_seed"] = std::to_string(o.seed + 1);  // the expert half's episodes
   } else {
     require(!o.run_dir.empty(), "the " + o.kind + " dataset comes from a `edac collect train` run: pass --run DIR");
     const fs::path run(o.run_dir);
     out = data::read_d4rl((run / "buffer.hdf5").string());
     const nlohmann::json summary = read_summary(run);
+    const std::string run_env = summary.value("env", std::string());
+    if (!run_env.empty() && env::resolve_env_name(run_env) != spec.name)
+      throw Error(o.run_dir + ": a " + env::resolve_env_name(run_env) + " run (its collect.json), not " + spec.name +
+                  "; its buffer makes " + env::resolve_env_name(run_env) + " " + o.kind + " data");
     // medium-replay: the buffer until the medium checkpoint; full-replay: the replay buffer at
     // the end of training, i.e. its newest buffer_size rows.
     std::int64_t first = 0, rows = out.rows;
@@ -159,6 +168,12 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
       if (rows <= 0)
         throw Error(o.run_dir + ": no medium checkpoint chosen in its collect.json (edac collect select " + o.run_dir +
                     " chooses one)");
+      // The buffer holds a row per step: a medium step past its end is a collect.json that does
+      // not belong to this buffer (an old run's), refused rather than read past the end.
+      if (rows > out.rows)
+        throw Error(o.run_dir + ": collect.json's medium_step " + std::to_string(rows) + " is past the " +
+                    std::to_string(out.rows) + " rows of buffer.hdf5 (files of two runs?); run edac collect select " +
+                    o.run_dir + " again");
       rows = std::min(rows, summary.value("buffer_size", rows));
       first = summary.value("medium_step", rows) - rows;
     } else {
@@ -168,7 +183,10 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
     data::DatasetBuilder b(out.obs_dim, out.act_dim, out.nq, out.nv, rows);
     for (std::int64_t i = first; i < first + rows; ++i) b.append_row(out, i);
     out = b.dataset();
-    out.metadata = base_metadata(env_name, o.kind, o.seed);
+    // A replay file is the run's buffer: its seed is the run's training seed (--seed and --size
+    // do not apply to it).
+    const std::uint64_t run_seed = summary.value("seed", std::uint64_t{0});
+    out.metadata = base_metadata(env_name, o.kind, run_seed);
     out.metadata["algorithm"] = "SAC";
   }
   const auto stats = data::return_stats(data::split_episodes(out));

@@ -337,6 +337,23 @@ void check_train_options(const CollectTrainOptions& o) {
                                 ", which the run's files cannot record; choose another directory name");
 }
 
+// --overwrite: everything a collect run writes, and only that, so that nothing of the old run
+// (its checkpoints, buffer or selection) is taken for the new one's.
+void remove_run_files(const fs::path& dir) {
+  for (const char* name : {kStateFile, "training_log.jsonl", "buffer.hdf5", "collect.json", "selection.json",
+                           "medium.safetensors", "expert.safetensors"})
+    fs::remove(dir / name);
+  io::remove_temporary_files(dir.string());
+  std::error_code ec;
+  if (fs::is_directory(dir / "policies", ec)) {
+    io::remove_temporary_files((dir / "policies").string());
+    for (const auto& entry : fs::directory_iterator(dir / "policies")) {
+      long long step = 0;
+      if (std::sscanf(entry.path().filename().c_str(), "step_%lld.safetensors", &step) == 1) fs::remove(entry.path());
+    }
+  }
+}
+
 }  // namespace
 
 CollectTrainResult collect_train(const CollectTrainOptions& o, const SelectTargets& targets,
@@ -349,7 +366,7 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const SelectTarge
   const fs::path dir(o.out_dir);
   prepare_output(dir, true, o.overwrite);
   const io::RunDirectoryLock lock(dir.string());
-  if (o.overwrite) fs::remove(dir / kStateFile);
+  if (o.overwrite) remove_run_files(dir);
   fs::create_directories(dir / "policies");
 
   const int threads = o.threads > 0 ? o.threads : available_cores();
