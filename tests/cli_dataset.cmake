@@ -147,3 +147,13 @@ string(FIND "${err}" "already exists; refusing to overwrite" at)
 if(NOT rc EQUAL 1 OR at EQUAL -1)
   message(FATAL_ERROR "overwrite protection: ${rc} ${err}")
 endif()
+# A write that fails (here a file-size limit, as a full disk does) is an error naming the cause,
+# exit 1 and no file left: not a crash at exit.
+execute_process(COMMAND sh -c "trap '' XFSZ; ulimit -f 100; exec \"$0\" collect dataset hopper random --size 3000 --out \"$1\""
+                        ${EDAC} ${WORK}/too_large.hdf5
+                RESULT_VARIABLE rc ERROR_VARIABLE err)
+string(FIND "${err}" "too_large.hdf5: cannot write observations: File too large" at)
+file(GLOB left ${WORK}/too_large.hdf5*)
+if(NOT rc EQUAL 1 OR at EQUAL -1 OR left)
+  message(FATAL_ERROR "a failed write: exit ${rc}, files ${left}: ${err}")
+endif()

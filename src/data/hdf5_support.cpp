@@ -12,7 +12,14 @@ namespace edac::data::hdf5 {
 
 void silence_hdf5() {
   static std::once_flag once;
-  std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
+  std::call_once(once, [] {
+    // A file whose close failed (a full disk, a file-size limit) stays open inside HDF5, which
+    // closes it again in its exit handler and crashes there, after edac has reported the error
+    // and removed the file. The handler is not needed: the process's files close with it.
+    // (It must be asked for before HDF5's first call; every HDF5 path in edac starts here.)
+    H5dont_atexit();
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  });
 }
 
 std::string error_cause() {

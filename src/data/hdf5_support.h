@@ -14,7 +14,8 @@
 
 namespace edac::data::hdf5 {
 
-// HDF5 prints its own error stack by default; we report our own messages instead.
+// HDF5 prints its own error stack by default; we report our own messages instead. Called
+// before any other HDF5 call (it also keeps HDF5 from closing files again at exit).
 void silence_hdf5();
 
 // Closes an HDF5 handle when it goes out of scope (or earlier, with close(), to see whether
