@@ -202,7 +202,7 @@ TEST(ActLoop, EveryLineGetsExactlyOneAnswerAndTheLoopGoesOn) {
       std::string("[1, 2]\0 trailing", 16),      // 12: a NUL byte
       std::string(50, '[') + std::string(50, ']'),  // 13: deep nesting
       "[1, 2, 3]",                               // 14: wrong length
-      "{\"obs\": [1]}",                          // 15: an object without "observation"
+      "{\"obs\": [1]}",                          // 15: an object with another key than "observation"
       line_with_first("true"),                   // 16
       line_with_first("3.4028235e38"),           // 17: FLT_MAX as a client prints it: accepted
       "\r",                                      // 18
@@ -241,7 +241,7 @@ TEST(ActLoop, EveryLineGetsExactlyOneAnswerAndTheLoopGoesOn) {
   EXPECT_CONTAINS(error_of(12), "line 12: a NUL byte at column 7");
   EXPECT_CONTAINS(error_of(13), "line 13: nested deeper");
   EXPECT_CONTAINS(error_of(14), "line 14: expected an array of 11 numbers, got an array of 3");
-  EXPECT_CONTAINS(error_of(15), "line 15: expected an array of 11 numbers, got an object");
+  EXPECT_CONTAINS(error_of(15), "line 15: unknown key 'obs' (an object line is {\"observation\": [...]})");
   EXPECT_CONTAINS(error_of(16), "line 16: observation[0] is a boolean, not a number");
   EXPECT_CONTAINS(error_of(18), "line 18: empty line");
   EXPECT_CONTAINS(error_of(6), "(magnitude at most 3.4028235e+38)");
