@@ -25,11 +25,11 @@ async function getJSON(url) {
 // One of edac report's tables as report.json holds it (the very rows of report.md): a row per
 // task, a column per group, the published numbers beside them.
 function reportTable(table) {
-  const element_ = element("table", {class: "report-table", "data-table": table.id}, [
+  const tableElement = element("table", {class: "report-table", "data-table": table.id}, [
     element("thead", {}, [element("tr", {}, table.header.map((h) => element("th", {text: h})))]),
     element("tbody", {}, table.rows.map((r) => element("tr", {"data-task": r[0]}, r.map((c, i) => element("td", {text: c, class: i > 0 ? "num" : ""}))))),
   ]);
-  return [element("h3", {text: table.title}), element("p", {class: "note", text: table.note}), element_];
+  return [element("h3", {text: table.title}), element("p", {class: "note", text: table.note}), tableElement];
 }
 
 function showReport(target, view) {
