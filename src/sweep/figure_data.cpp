@@ -26,6 +26,12 @@ std::string csv_number(double v) {
   return b;
 }
 
+std::string short_count(long long n) {
+  if (n >= 1000000 && n % 1000000 == 0) return std::to_string(n / 1000000) + "M";
+  if (n >= 1000 && n % 1000 == 0) return std::to_string(n / 1000) + "k";
+  return std::to_string(n);
+}
+
 void write_figure_data(const std::vector<RunRow>& rows, const GroupBy& group_by,
                        const std::function<void(const std::string&, const std::string&)>& write,
                        const std::function<void(const std::string&, const nlohmann::json&)>& draw) {

@@ -41,12 +41,6 @@ std::string plus_minus(double mean, double std) {
   return s;
 }
 
-// 500000 -> "500k", 3000000 -> "3M".
-std::string short_count(long long n) {
-  if (n >= 1000000 && n % 1000000 == 0) return std::to_string(n / 1000000) + "M";
-  if (n >= 1000 && n % 1000 == 0) return std::to_string(n / 1000) + "k";
-  return std::to_string(n);
-}
 
 
 

@@ -12,13 +12,6 @@
 namespace edac::sweep {
 namespace {
 
-// 500000 -> "500k".
-std::string short_count(long long n) {
-  if (n >= 1000000 && n % 1000000 == 0) return std::to_string(n / 1000000) + "M";
-  if (n >= 1000 && n % 1000 == 0) return std::to_string(n / 1000) + "k";
-  return std::to_string(n);
-}
-
 std::vector<std::string> split(const std::string& text, char separator) {
   std::vector<std::string> parts(1);
   for (char ch : text) {

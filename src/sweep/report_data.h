@@ -20,6 +20,7 @@ inline Stat stat_of(const std::vector<double>& values) { return dashboard::mean_
 nlohmann::json number(double v);
 std::string csv_field(const std::string& s);
 std::string csv_number(double v);  // empty for NaN
+std::string short_count(long long n);  // 500000 -> "500k", 3000000 -> "3M"
 
 // The config keys that name a report's columns: one ("algorithm": columns "edac", "sac-n"), or
 // several ("alpha,temperature": columns "alpha=1.0 temperature=learned", ...).
