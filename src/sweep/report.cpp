@@ -158,11 +158,9 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
     RunRow r;
     r.task = data::published_task(s.config.env_name);
     r.group = group_by.value_of(s);
-    std::vector<double> tail;
-    for (std::size_t i = s.curve.size() > static_cast<std::size_t>(o.last_k) ? s.curve.size() - o.last_k : 0;
-         i < s.curve.size(); ++i)
-      tail.push_back(s.curve[i].score);
-    r.mean_last_k = stat_of(tail).mean;
+    std::vector<double> scores;
+    for (const train::Evaluation& e : s.curve) scores.push_back(e.score);
+    r.mean_last_k = mean_of_last(scores, o.last_k);
     r.status = std::move(s);
     rows.push_back(std::move(r));
   }

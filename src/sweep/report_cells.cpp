@@ -160,8 +160,7 @@ ReportCells make_cells(const std::vector<RunRow>& rows, const GroupBy& group_by,
       if (scores.empty()) continue;  // evaluated on another schedule, none by the shortest's end
       last.push_back(scores.back());
       best.push_back(*std::max_element(scores.begin(), scores.end()));
-      const std::size_t from = scores.size() > static_cast<std::size_t>(last_k) ? scores.size() - last_k : 0;
-      tail_means.push_back(stat_of({scores.begin() + static_cast<long>(from), scores.end()}).mean);
+      tail_means.push_back(mean_of_last(scores, last_k));
       wall.push_back(r->status.wall_s);
     }
     c.last = cell_stat(last);

@@ -1,6 +1,7 @@
 // What edac report's tables and figure data share: per-run rows and mean ± std over seeds.
 #pragma once
 #include <cmath>
+#include <cstddef>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -15,6 +16,12 @@ namespace edac::sweep {
 // runs (dashboard::mean_std), so that a report's cells and its curves agree with the dashboard's.
 using Stat = dashboard::MeanStd;
 inline Stat stat_of(const std::vector<double>& values) { return dashboard::mean_std(values); }
+// The mean of the last k of a seed's scores (all of them when it has fewer): CORL's
+// "mean of the last K evaluations" before mean ± std over seeds.
+inline double mean_of_last(const std::vector<double>& scores, int k) {
+  const std::size_t from = scores.size() > static_cast<std::size_t>(k) ? scores.size() - static_cast<std::size_t>(k) : 0;
+  return stat_of({scores.begin() + static_cast<std::ptrdiff_t>(from), scores.end()}).mean;
+}
 
 // JSON has no NaN: those are null.
 nlohmann::json number(double v);
