@@ -84,6 +84,7 @@ configure_file(include/edac/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/i
 add_library(edac_policy STATIC
   src/core/error.cpp
   src/core/rng.cpp
+  src/core/temporary_files.cpp
   src/nn/gemm.cpp
   src/nn/mlp.cpp
   src/nn/actor.cpp

@@ -11,6 +11,7 @@
 
 #include "cli/command.h"
 #include "core/error.h"
+#include "core/temporary_files.h"
 #include "core/text.h"
 
 namespace {
@@ -57,6 +58,9 @@ std::string unknown_command(CLI::App& root, int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Ctrl-C in a command that does not take it itself (a video, a dataset being written) leaves no
+  // half-written file behind.
+  edac::remove_temporary_files_on_stop_signals();
   CLI::App app{"edac: offline reinforcement learning with uncertainty-aware Q-ensembles (SAC-N, EDAC)"};
   app.set_version_flag("--version", std::string("edac ") + EDAC_VERSION);
   app.require_subcommand(1);

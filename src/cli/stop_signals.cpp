@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/temporary_files.h"
 
 namespace edac::cli {
 namespace {
@@ -37,7 +38,9 @@ void take_stop_signals_on_own_thread() {
       int signal = 0;
       if (sigwait(&set, &signal) != 0) continue;
       if (!polled.load()) {
-        // As if the signal had never been taken: the process dies of it.
+        // As if the signal had never been taken: the process dies of it, leaving no
+        // half-written file.
+        remove_temporary_files_now();
         std::signal(signal, SIG_DFL);
         sigset_t one;
         sigemptyset(&one);
@@ -45,7 +48,10 @@ void take_stop_signals_on_own_thread() {
         pthread_sigmask(SIG_UNBLOCK, &one, nullptr);
         std::raise(signal);
       }
-      if (first_signal.exchange(signal) != 0) std::_Exit(128 + signal);
+      if (first_signal.exchange(signal) != 0) {
+        remove_temporary_files_now();
+        std::_Exit(128 + signal);
+      }
     }
   }).detach();
   while (!running.load()) std::this_thread::yield();

@@ -15,6 +15,7 @@
 #include <new>
 
 #include "core/error.h"
+#include "core/temporary_files.h"
 #include "data/hdf5_reader.h"
 
 namespace edac::data {
@@ -306,7 +307,8 @@ void write_d4rl_file(const std::string& path, const D4rlDataset& ds, const Write
   if (!ds.qvel.empty()) check(ds.qvel.size(), N * ds.nv, "infos/qvel");
   if (!ds.action_log_probs.empty()) check(ds.action_log_probs.size(), N, "infos/action_log_probs");
 
-  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  const TemporaryFileName temporary(temporary_name_of(path));  // removed if a signal ends the write
+  const std::string& tmp = temporary.path();
   // Every failure names what could not be written and why (the system's error text where
   // there is one), and leaves no temporary file behind.
   auto cannot_write = [&](const std::string& what, const std::string& cause) {

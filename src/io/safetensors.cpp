@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "core/error.h"
+#include "core/temporary_files.h"
 #include "core/text.h"
 
 namespace edac::io {
@@ -86,7 +87,8 @@ const Tensor& TensorFile::at(const std::string& name, const std::string& path) c
 }
 
 void write_file_atomically(const std::string& path, const std::string& bytes) {
-  const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+  const TemporaryFileName temporary(temporary_name_of(path));  // removed if a signal ends the write
+  const std::string& tmp = temporary.path();
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   if (fd < 0) throw Error(path + ": cannot create " + tmp + ": " + std::strerror(errno));
   std::size_t done = 0;

@@ -19,12 +19,11 @@ namespace edac::render {
 namespace fs = std::filesystem;
 
 VideoWriter::VideoWriter(const std::string& path, int width, int height, double fps)
-    : path_(path), width_(width), height_(height) {
+    : path_(path), temporary_(temporary_name_of(path)), width_(width), height_(height) {
   const std::string ext = fs::path(path).extension().string();
   require(ext == ".mp4" || ext == ".gif", "video file '" + path + "' must end in .mp4 or .gif");
   require(width >= 16 && height >= 16 && width % 2 == 0 && height % 2 == 0,
           "video size " + std::to_string(width) + "x" + std::to_string(height) + " must be even and at least 16x16 (H.264's 4:2:0)");
-  temporary_ = path + ".tmp-" + std::to_string(::getpid());
   char size[32], rate[32];
   std::snprintf(size, sizeof size, "%dx%d", width, height);
   std::snprintf(rate, sizeof rate, "%.6f", fps);
@@ -42,7 +41,7 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, double 
     filter += ",split[a][b];[a]palettegen[p];[b][p]paletteuse";
     for (const std::string& a : {std::string("-vf"), filter, std::string("-f"), std::string("gif")}) argv.push_back(a);
   }
-  argv.push_back(temporary_);
+  argv.push_back(temporary_.path());
 
   int fds[2];
   require(::pipe(fds) == 0, std::string("cannot make a pipe to ffmpeg: ") + std::strerror(errno));
@@ -89,7 +88,7 @@ void VideoWriter::finish() {
   pid_ = 0;
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) throw Error("ffmpeg failed writing " + path_);
   std::error_code ec;
-  fs::rename(temporary_, path_, ec);
+  fs::rename(temporary_.path(), path_, ec);
   if (ec) throw Error("cannot move the video into place at " + path_ + ": " + ec.message());
 }
 
@@ -101,7 +100,7 @@ VideoWriter::~VideoWriter() {
     }
   }
   std::error_code ec;
-  fs::remove(temporary_, ec);
+  fs::remove(temporary_.path(), ec);
 }
 
 }  // namespace edac::render

@@ -6,6 +6,8 @@
 #include <string>
 #include <sys/types.h>
 
+#include "core/temporary_files.h"
+
 namespace edac::render {
 
 class VideoWriter {
@@ -24,7 +26,8 @@ class VideoWriter {
   long long frames() const { return frames_; }
 
  private:
-  std::string path_, temporary_;
+  std::string path_;
+  TemporaryFileName temporary_;  // ffmpeg's output until finish(); removed if a signal ends edac
   int width_, height_;
   int pipe_ = -1;
   pid_t pid_ = 0;

@@ -1,13 +1,16 @@
 """edac render as a user runs it: the video decodes (ffprobe) with one frame per env step of the
 episode `edac eval` plays with the same seed, its frames change, a GIF works too, and bad input
-is refused by name with an existing video left as it was.
+is refused by name with an existing video left as it was, and so is a render stopped by Ctrl-C
+(which leaves no half-written file either).
 
     render_test.py EDAC REPO WORK
 """
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 
 failures = []
 
@@ -70,6 +73,23 @@ def main():
     with open(video, "rb") as f:
         check(f.read() == kept, "a refused render leaves the existing video as it was")
     check(not [n for n in os.listdir(work) if ".tmp-" in n], f"no temporary files left: {os.listdir(work)}")
+
+    # Ctrl-C while ffmpeg writes: the process ends of the signal, the old video is as it was, and
+    # the half-written one is gone (50 episodes: it is still rendering when the signal comes).
+    p = subprocess.Popen([edac, "render", policy, "--out", video, "--episodes", "50", "--seed", "6"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + 60
+    while time.time() < deadline and p.poll() is None and not [n for n in os.listdir(work) if ".tmp-" in n]:
+        time.sleep(0.01)
+    started = [n for n in os.listdir(work) if ".tmp-" in n]
+    check(bool(started) and p.poll() is None, f"the 50-episode render is writing its temporary file: {os.listdir(work)}")
+    p.send_signal(signal.SIGINT)
+    p.wait(timeout=60)
+    check(p.returncode == -signal.SIGINT, f"Ctrl-C ends edac render of the signal: {p.returncode} {p.stderr.read()!r}")
+    with open(video, "rb") as f:
+        check(f.read() == kept, "a render stopped by Ctrl-C leaves the existing video as it was")
+    time.sleep(0.5)  # ffmpeg, also stopped by the terminal's Ctrl-C, is gone too
+    check(not [n for n in os.listdir(work) if ".tmp-" in n], f"Ctrl-C leaves no temporary file: {os.listdir(work)}")
     if failures:
         sys.exit(f"{len(failures)} failures")
     print(f"edac render: all checks passed ({steps} frames)")
