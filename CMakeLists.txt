@@ -194,7 +194,7 @@ set_property(SOURCE src/core/data_file.cpp APPEND PROPERTY COMPILE_DEFINITIONS
 
 add_executable(edac src/cli/main.cpp src/cli/common.cpp src/cli/stop_signals.cpp src/cli/bench_commands.cpp
   src/cli/env_commands.cpp src/cli/dataset_commands.cpp src/cli/collect_commands.cpp src/cli/train_commands.cpp
-  src/cli/policy_commands.cpp src/cli/dashboard_commands.cpp src/dashboard/server.cpp
+  src/cli/policy_commands.cpp src/cli/dashboard_commands.cpp src/dashboard/server.cpp src/dashboard/rollout_video.cpp
   src/render/video_writer.cpp src/render/episode_video.cpp src/cli/sweep_commands.cpp)
 target_compile_options(edac PRIVATE ${EDAC_WARNINGS} ${EDAC_ARCH_FLAGS})
 target_link_libraries(edac PRIVATE edac_engine CLI11::CLI11 PkgConfig::HTTPLIB OpenGL::EGL)

@@ -72,6 +72,5 @@ std::string resolve_policy_file(const std::string& path, bool best) {
   return newest;
 }
 
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 }  // namespace edac::cli

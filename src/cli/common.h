@@ -22,7 +22,4 @@ std::vector<int> parse_int_list(const std::string& text, const std::string& flag
 // or best.safetensors with `best`). Throws edac::Error naming what is missing.
 std::string resolve_policy_file(const std::string& path, bool best);
 
-// JSON has no NaN or infinity: those print as null.
-nlohmann::json number_or_null(double v);
-
 }  // namespace edac::cli

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -52,9 +53,11 @@ struct PlotArgs {
 };
 
 // The runs named on the command line, each found recursively (a sweep's folder names all of
-// its runs), with ids that are their paths as given.
+// its runs), with ids that are their paths as given. A run named twice (`runs/a runs/a`, a sweep
+// and one of its runs, `./a` and `a`) is drawn once: twice would count one seed as two.
 std::vector<dashboard::IndexedRun> plotted_runs(const std::vector<std::string>& dirs) {
   std::vector<dashboard::IndexedRun> runs;
+  std::set<std::filesystem::path> seen;
   for (std::string dir : dirs) {
     while (dir.size() > 1 && dir.back() == '/') dir.pop_back();
     const auto found = dashboard::find_runs(dir);
@@ -63,6 +66,12 @@ std::vector<dashboard::IndexedRun> plotted_runs(const std::vector<std::string>& 
       run.id = run.id == "." ? dir : dir + "/" + run.id;
       if (run.status.state == train::RunState::unreadable) {
         std::cerr << "edac plot: leaving out " << run.id << ": unreadable: " << run.status.reason << "\n";
+        continue;
+      }
+      std::error_code ec;
+      const std::filesystem::path real = std::filesystem::canonical(run.dir, ec);
+      if (!seen.insert(ec ? std::filesystem::path(run.dir) : real).second) {
+        std::cerr << "edac plot: " << run.id << " is named twice, drawn once\n";
         continue;
       }
       runs.push_back(std::move(run));

@@ -13,6 +13,7 @@
 #include "train/config.h"
 #include "train/resolve.h"
 #include "train/train.h"
+#include "io/json_number.h"
 
 namespace edac::cli {
 namespace {
@@ -28,10 +29,10 @@ void print_result(const train::TrainResult& result, bool json) {
                                 {"status", result.status},
                                 {"updates", result.updates},
                                 {"epochs", result.epochs},
-                                {"last_normalized_score", number_or_null(result.last_score)},
-                                {"last_return", number_or_null(result.last_return)},
-                                {"best_normalized_score", number_or_null(result.best_score)},
-                                {"best_return", number_or_null(result.best_return)},
+                                {"last_normalized_score", io::json_number(result.last_score)},
+                                {"last_return", io::json_number(result.last_return)},
+                                {"best_normalized_score", io::json_number(result.best_score)},
+                                {"best_return", io::json_number(result.best_return)},
                                 {"best_epoch", result.best_epoch},
                                 {"wall_s", result.wall_s},
                                 {"dataset", result.dataset_path}}

@@ -3,11 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
-#include <sstream>
 
 #include "core/number_text.h"
 #include "core/text.h"
@@ -113,10 +111,8 @@ std::variant<RolloutTarget, Response> rollout_target(const std::string& root, co
     return error_response(400, run_id + " is unreadable: " + run->status.reason);
   std::string name = checkpoint;
   if (name.empty()) {
-    const std::vector<std::string> names = run_row(*run)["checkpoints"];
-    if (names.empty()) return error_response(404, run_id + " has no checkpoint yet");
-    const bool has_best = std::find(names.begin(), names.end(), "best.safetensors") != names.end();
-    name = has_best ? "best.safetensors" : names.back();  // step_%09d names sort by step
+    name = run_row(*run)["default_checkpoint"];
+    if (name.empty()) return error_response(404, run_id + " has no checkpoint yet");
   }
   RolloutTarget target;
   if (!seed.empty()) {
@@ -130,7 +126,7 @@ std::variant<RolloutTarget, Response> rollout_target(const std::string& root, co
   }
   // The same rule as /files/: a plain name of a regular file inside the run folder.
   const auto path = name.find('/') == std::string::npos
-                        ? run_file_path(root, runs, (run_id == "." ? std::string() : run_id + "/") + "checkpoints/" + name)
+                        ? run_file_path(runs, (run_id == "." ? std::string() : run_id + "/") + "checkpoints/" + name)
                         : std::nullopt;
   if (!path) return error_response(404, "no checkpoint '" + printable(name) + "' in " + run_id);
   target.run = run->status;
@@ -186,13 +182,9 @@ Response report_response(const std::string& root, const std::string& id) {
 Response error_json(int status, const std::string& message) { return error_response(status, message); }
 
 Response file_response(const std::string& root, const std::string& relative) {
-  const auto path = run_file_path(root, find_runs(root), relative);
+  const auto path = run_file_path(find_runs(root), relative);
   if (!path) return error_response(404, "not found");
-  std::ifstream in(*path, std::ios::binary);
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  if (!in && !in.eof()) return error_response(404, "not found");
-  return {200, content_type_of(*path), bytes.str()};
+  return {200, content_type_of(*path), "", *path};
 }
 
 }  // namespace edac::dashboard

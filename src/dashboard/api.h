@@ -3,6 +3,7 @@
 // writes anywhere.
 //   GET /api/runs                           the runs table, and the metrics and group keys there are
 //   GET /api/curves?metric=M[&group_by=K][&run=ID...]   curve data (curves.h); no run: every run
+//   POST /api/curves {"metric": M, "group_by": K, "runs": [ID...]}   the same, for more runs than a URL holds
 //   GET /api/pose?env=E[&JOINT=RADIANS...]  the robot posed by MuJoCo (pose.h)
 //   GET /api/rollout?run=ID[&checkpoint=NAME][&seed=S]  one episode of a checkpoint (rollout_view.h)
 //   GET /api/critics?run=ID[&checkpoint=NAME][&row=R][&dim=D]   every critic along one action dimension
@@ -13,6 +14,7 @@
 #include <cstdint>
 #include <map>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -21,9 +23,13 @@
 namespace edac::dashboard {
 
 struct Response {
+  Response() = default;
+  Response(int status_code, std::string type, std::string content, std::string file_path = {})
+      : status(status_code), content_type(std::move(type)), body(std::move(content)), file(std::move(file_path)) {}
   int status = 200;
   std::string content_type = "application/json";
   std::string body;
+  std::string file;  // when set, the body is this file, streamed (a run's checkpoint can be large)
 };
 
 // {"root": ..., "runs": [run_row...], "metrics": [...], "group_keys": [...]}
@@ -43,7 +49,7 @@ Response rollout_response(const std::string& root, const std::string& run_id, co
                           const std::string& seed);
 
 // What a rollout request names, checked as rollout_response checks it; or the error response.
-// The rollout viewer's video (server.cpp) plays the same episode from it.
+// The rollout viewer's video (rollout_video.h) plays the same episode from it.
 struct RolloutTarget {
   train::RunStatus run;
   std::string checkpoint_path;
@@ -67,6 +73,7 @@ Response report_response(const std::string& root, const std::string& id);
 // {"error": message} with `status`: for the server's own routes.
 Response error_json(int status, const std::string& message);
 
+// A run's file (run_files.h) to stream, or 404.
 Response file_response(const std::string& root, const std::string& relative);
 
 }  // namespace edac::dashboard

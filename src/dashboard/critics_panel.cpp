@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "dashboard/checkpoint_critics.h"
+#include "dashboard/curves.h"
 #include "env/environment.h"
 #include "train/dataset.h"
 
@@ -39,15 +40,12 @@ nlohmann::json critics_panel(const train::RunStatus& run, const std::string& che
   for (double a : grid) {
     action[static_cast<std::size_t>(dim)] = a;
     const std::vector<double> q = critics->q_values(obs, action);
-    const double n = static_cast<double>(q.size());
-    double mean = 0, sq = 0;
-    for (double v : q) mean += v / n;
-    for (double v : q) sq += (v - mean) * (v - mean);
+    const MeanStd spread = mean_std(q);  // the ensemble's own spread: population std
     out_points.push_back({{"action", a},
                           {"q", q},
                           {"min", *std::min_element(q.begin(), q.end())},
-                          {"mean", mean},
-                          {"std", std::sqrt(sq / n)}});  // the ensemble's own spread: population std
+                          {"mean", spread.mean},
+                          {"std", spread.std}});
   }
   return {{"env", spec.name},
           {"checkpoint", std::filesystem::path(checkpoint_path).filename().string()},

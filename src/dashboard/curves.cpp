@@ -9,6 +9,7 @@
 
 #include "core/text.h"
 #include "data/published_scores.h"
+#include "io/json_number.h"
 
 namespace edac::dashboard {
 
@@ -32,8 +33,6 @@ std::vector<std::pair<long long, double>> series(const IndexedRun& run, const st
   }
   return points;
 }
-
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 BadCurveRequest unknown(const std::string& what, const std::string& name, const std::set<std::string>& valid) {
   const std::vector<std::string> names(valid.begin(), valid.end());
@@ -66,7 +65,7 @@ nlohmann::json band_points(const std::map<long long, std::vector<double>>& value
   nlohmann::json points = nlohmann::json::array();
   for (const auto& [update, at_update] : values) {
     const MeanStd s = mean_std(at_update);
-    points.push_back({{"update", update}, {"mean", number_or_null(s.mean)}, {"std", number_or_null(s.std)}, {"n", s.n}});
+    points.push_back({{"update", update}, {"mean", io::json_number(s.mean)}, {"std", io::json_number(s.std)}, {"n", s.n}});
   }
   return points;
 }

@@ -60,7 +60,7 @@ nlohmann::json published_references(const std::string& task, const std::set<std:
 //                "points": [{"update": U, "mean": m, "std": s, "n": n}, ...]}, ...],
 //    "references": [...]}
 // Without `group_by` each run is its own group (std 0, n 1). With it, the runs sharing the key's
-// value form one group; at each update the mean, the sample standard deviation and the number
+// value form one group; at each update the mean, the population standard deviation (divisor n, as CORL's np.std) and the number
 // of runs that logged the metric there. Throws BadCurveRequest naming the valid metrics or keys
 // (those of at least one of the runs) when `metric` or `group_by` is neither. "references" are
 // the published scores (published_references) when the metric is normalized_score and every

@@ -21,11 +21,6 @@ struct Folder {
   bool manifest = false, report = false;
 };
 
-std::string id_of(const fs::path& root, const fs::path& dir) {
-  const fs::path relative = dir.lexically_relative(root);
-  return relative.empty() || relative == "." ? "." : relative.generic_string();
-}
-
 // Folders holding manifest.json or report.json, searched as find_runs searches: symlinks not
 // followed, run folders not entered, no deeper than any sweep nests.
 std::vector<Folder> find_folders(const std::string& root, const std::vector<IndexedRun>& runs) {
@@ -35,7 +30,7 @@ std::vector<Folder> find_folders(const std::string& root, const std::vector<Inde
   std::vector<Folder> found;
   auto consider = [&](const fs::path& dir) {
     std::error_code ec;
-    Folder f{id_of(base, dir), dir, fs::is_regular_file(dir / "manifest.json", ec), fs::is_regular_file(dir / "report.json", ec)};
+    Folder f{folder_id(base, dir), dir, fs::is_regular_file(dir / "manifest.json", ec), fs::is_regular_file(dir / "report.json", ec)};
     if (f.manifest || f.report) found.push_back(std::move(f));
   };
   std::error_code ec;
@@ -52,6 +47,23 @@ std::vector<Folder> find_folders(const std::string& root, const std::vector<Inde
   }
   std::sort(found.begin(), found.end(), [](const Folder& a, const Folder& b) { return a.id < b.id; });
   return found;
+}
+
+// The run_dir of each run in the folder's manifest.json (none when it has no readable manifest).
+std::vector<std::string> manifest_run_dirs(const Folder& f) {
+  std::vector<std::string> dirs;
+  if (!f.manifest) return dirs;
+  std::error_code ec;
+  if (fs::file_size(f.dir / "manifest.json", ec) > (64u << 20) || ec) return dirs;
+  std::ifstream in(f.dir / "manifest.json", std::ios::binary);
+  const nlohmann::json m = nlohmann::json::parse(in, nullptr, false);
+  if (m.is_discarded() || !m.is_object() || !m.contains("runs") || !m["runs"].is_array()) return dirs;
+  for (const nlohmann::json& r : m["runs"])
+    if (r.is_object() && r.contains("run_dir") && r["run_dir"].is_string()) {
+      const std::string dir = r["run_dir"].get<std::string>();
+      if (!dir.empty() && dir.front() != '/' && dir.find("..") == std::string::npos) dirs.push_back(dir);
+    }
+  return dirs;
 }
 
 bool under(const std::string& id, const std::string& folder_id) {
@@ -135,10 +147,24 @@ nlohmann::json sweep_list(const std::string& root, const std::vector<IndexedRun>
         const std::string state = train::run_state_name(r.status.state);
         states[state] = states.value(state, 0) + 1;
       }
+    // A sweep's runs that have no folder yet are pending, as edac sweep status counts them: the
+    // manifest lists every run (run_dir relative to the sweep).
+    for (const std::string& run_dir : manifest_run_dirs(f)) {
+      std::error_code ec;
+      if (fs::exists(f.dir / run_dir, ec)) continue;
+      ++count;
+      states["pending"] = states.value("pending", 0) + 1;
+    }
     std::vector<std::string> reports;
     for (const Folder& g : folders)
       if (g.report && under(g.id, f.id)) reports.push_back(g.id);
-    list.push_back({{"id", f.id}, {"manifest", f.manifest}, {"report", f.report}, {"runs", count}, {"states", states}, {"reports", reports}});
+    nlohmann::json entry = {{"id", f.id}, {"manifest", f.manifest}, {"report", f.report}, {"runs", count}, {"states", states},
+                            {"reports", reports}};
+    // When the report was last written: the page fetches it again when this changes.
+    std::error_code ec;
+    if (f.report)
+      entry["report_time"] = std::to_string(fs::last_write_time(f.dir / "report.json", ec).time_since_epoch().count());
+    list.push_back(std::move(entry));
   }
   return {{"sweeps", list}};
 }
@@ -156,14 +182,14 @@ nlohmann::json report_view(const std::string& root, const std::vector<IndexedRun
     throw BadReportRequest(message, valid);
   }
   const nlohmann::json report = read_json(*folder, "report.json");
-  if (!report.is_object() || report.value("kind", "") != "edac-report" || !report.contains("cells") || !report["cells"].is_array() ||
+  if (!report.is_object() || !is_text(report, "kind") || report["kind"] != "edac-report" || !report.contains("cells") || !report["cells"].is_array() ||
       !report.contains("runs") || !report["runs"].is_array())
     throw BadReportRequest(id + "/report.json: not a report of edac report (no \"kind\": \"edac-report\" with cells and runs)");
   std::vector<std::string> notes;
   nlohmann::json figures = nlohmann::json::array();
   try {
     const nlohmann::json curves = read_json(*folder, "curves.json");
-    if (!curves.is_object() || curves.value("kind", "") != "edac-report-curves" || !curves.contains("series") ||
+    if (!curves.is_object() || !is_text(curves, "kind") || curves["kind"] != "edac-report-curves" || !curves.contains("series") ||
         !curves["series"].is_array())
       notes.push_back("curves.json: not edac report's curve data, no figures");
     else

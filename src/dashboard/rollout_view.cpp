@@ -12,14 +12,13 @@
 #include "eval/actor_policy.h"
 #include "io/safetensors.h"
 #include "policy/actor_file.h"
+#include "io/json_number.h"
 
 namespace edac::dashboard {
 
 namespace {
 
 double round4(double v) { return std::round(v * 1e4) / 1e4; }
-
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 }  // namespace
 
@@ -36,9 +35,13 @@ nlohmann::json rollout_view(const train::RunStatus& run, const std::string& chec
     critics = CheckpointCritics::load(file, run.config, spec.obs_dim, spec.act_dim, q_note);
 
   nlohmann::json frames = nlohmann::json::array(), steps = nlohmann::json::array();
+  // Frame t is the state step t starts from, the one its action and Q(s, a) are of: posed on a
+  // second copy of the env, since the hook runs after the step.
+  const auto viewer = env::make_env(run.config.env_name);
   // Episode 0 of the seed, as edac eval and edac render play it: the same episode in all three.
   const env::EpisodeResult result = env::rollout(*env, policy, env::episode_seed(seed, 0), [&](const env::StepRecord& r) {
-    const nlohmann::json view = side_view(*env);
+    viewer->set_state(*r.before);
+    const nlohmann::json view = side_view(*viewer);
     nlohmann::json geoms = nlohmann::json::array(), joints = nlohmann::json::array();
     for (const auto& g : view["geoms"])
       for (const char* end : {"from", "to"})
@@ -54,8 +57,8 @@ nlohmann::json rollout_view(const train::RunStatus& run, const std::string& chec
       q_mean = 0;
       for (double v : q) q_mean += v / static_cast<double>(q.size());
     }
-    steps.push_back({{"t", r.t}, {"reward", r.result->reward}, {"q_min", number_or_null(q_min)},
-                     {"q_mean", number_or_null(q_mean)}, {"q_max", number_or_null(q_max)}});
+    steps.push_back({{"t", r.t}, {"reward", r.result->reward}, {"q_min", io::json_number(q_min)},
+                     {"q_mean", io::json_number(q_mean)}, {"q_max", io::json_number(q_max)}});
     return true;
   });
 

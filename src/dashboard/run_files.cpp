@@ -29,15 +29,20 @@ bool inside(const fs::path& path, const fs::path& folder) {
 
 }  // namespace
 
-std::optional<std::string> run_file_path(const std::string& root, const std::vector<IndexedRun>& runs,
-                                         const std::string& relative) {
-  if (!plain_relative(relative)) return std::nullopt;
-  std::error_code ec;
-  const fs::path real = fs::canonical(fs::path(root) / relative, ec);
-  if (ec || !fs::is_regular_file(real, ec)) return std::nullopt;
+std::optional<std::string> run_file_path(const std::vector<IndexedRun>& runs, const std::string& relative) {
+  // The run by its id (which may spell a byte of the folder's name as \xNN), then the file
+  // inside its folder.
   for (const IndexedRun& run : runs) {
+    const std::string prefix = run.id == "." ? std::string() : run.id + "/";
+    if (relative.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string in_run = relative.substr(prefix.size());
+    if (!plain_relative(in_run)) return std::nullopt;
+    std::error_code ec;
     const fs::path run_dir = fs::canonical(run.dir, ec);
-    if (!ec && inside(real, run_dir)) return real.string();
+    if (ec) return std::nullopt;
+    const fs::path real = fs::canonical(run_dir / in_run, ec);
+    if (ec || !fs::is_regular_file(real, ec) || !inside(real, run_dir)) return std::nullopt;
+    return real.string();
   }
   return std::nullopt;
 }

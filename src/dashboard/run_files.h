@@ -10,11 +10,10 @@
 
 namespace edac::dashboard {
 
-// The real path of `relative` (the URL path after /files/, already percent-decoded) under
-// `root`, or nothing when it is empty, absolute, has a "." or ".." or empty component, a NUL or
-// a backslash, does not exist, is not a regular file, or resolves (through a symlink) outside
-// every run folder of `runs`.
-std::optional<std::string> run_file_path(const std::string& root, const std::vector<IndexedRun>& runs,
-                                         const std::string& relative);
+// The real path of `relative` (the URL path after /files/, already percent-decoded: a run's id,
+// then a path inside that run's folder), or nothing when no run's id starts it, or the path in
+// the run is empty, absolute, has a "." or ".." or empty component, a NUL or a backslash, does
+// not exist, is not a regular file, or resolves (through a symlink) outside the run's folder.
+std::optional<std::string> run_file_path(const std::vector<IndexedRun>& runs, const std::string& relative);
 
 }  // namespace edac::dashboard

@@ -5,6 +5,8 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "core/text.h"
+#include "io/json_number.h"
 
 namespace edac::dashboard {
 namespace fs = std::filesystem;
@@ -21,8 +23,7 @@ bool is_run_folder(const fs::path& dir) {
 
 IndexedRun index_run(const fs::path& root, const fs::path& dir) {
   IndexedRun run;
-  const fs::path relative = dir.lexically_relative(root);
-  run.id = relative.empty() ? "." : relative.generic_string();
+  run.id = folder_id(root, dir);
   run.dir = dir.string();
   std::error_code ec;
   if (!fs::is_regular_file(dir / "config.yaml", ec)) {
@@ -36,14 +37,17 @@ IndexedRun index_run(const fs::path& root, const fs::path& dir) {
   return run;
 }
 
-nlohmann::json number_or_null(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-
 std::string config_value(const train::RunStatus& s, const std::string& key) {
   const auto it = s.config_values.find(key);
   return it == s.config_values.end() ? std::string() : it->second;
 }
 
 }  // namespace
+
+std::string folder_id(const fs::path& root, const fs::path& dir) {
+  const fs::path relative = dir.lexically_relative(root);
+  return relative.empty() || relative == "." ? "." : escape_invalid_utf8(relative.generic_string());
+}
 
 std::vector<IndexedRun> find_runs(const std::string& root) {
   std::error_code ec;
@@ -84,12 +88,12 @@ nlohmann::json run_row(const IndexedRun& run) {
   row["updates_planned"] = s.updates_planned;
   row["epochs_done"] = s.epochs_done;
   row["evaluations"] = s.evaluations;
-  row["last_score"] = number_or_null(s.last_score);
-  row["best_score"] = number_or_null(s.best_score);
+  row["last_score"] = io::json_number(s.last_score);
+  row["best_score"] = io::json_number(s.best_score);
   row["best_epoch"] = s.best_epoch;
-  row["updates_per_s"] = number_or_null(s.updates_per_s);
-  row["eta_s"] = number_or_null(s.eta_s());
-  row["wall_s"] = number_or_null(s.wall_s);
+  row["updates_per_s"] = io::json_number(s.updates_per_s);
+  row["eta_s"] = io::json_number(s.eta_s());
+  row["wall_s"] = io::json_number(s.wall_s);
   row["config"] = s.config_values;
   // The policy files a rollout can start from (the rollout viewer's choice).
   std::vector<std::string> checkpoints;
@@ -98,7 +102,13 @@ nlohmann::json run_row(const IndexedRun& run) {
     if (it->path().extension() == ".safetensors" && it->is_regular_file(ec)) checkpoints.push_back(it->path().filename().string());
   std::sort(checkpoints.begin(), checkpoints.end());
   row["checkpoints"] = checkpoints;
+  row["default_checkpoint"] = default_checkpoint(checkpoints);
   return row;
+}
+
+std::string default_checkpoint(const std::vector<std::string>& names) {
+  if (std::find(names.begin(), names.end(), "best.safetensors") != names.end()) return "best.safetensors";
+  return names.empty() ? std::string() : names.back();  // step_%09d names sort by step
 }
 
 }  // namespace edac::dashboard

@@ -1,5 +1,6 @@
 #include "render/video_writer.h"
 
+#include <fcntl.h>
 #include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -44,7 +45,9 @@ VideoWriter::VideoWriter(const std::string& path, int width, int height, double 
   argv.push_back(temporary_.path());
 
   int fds[2];
-  require(::pipe(fds) == 0, std::string("cannot make a pipe to ffmpeg: ") + std::strerror(errno));
+  // Close-on-exec: another render's ffmpeg (the dashboard renders on several threads) must not
+  // inherit this pipe's writing end, or this ffmpeg never sees the end of its input.
+  require(::pipe2(fds, O_CLOEXEC) == 0, std::string("cannot make a pipe to ffmpeg: ") + std::strerror(errno));
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, fds[0], 0);

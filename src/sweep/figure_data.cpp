@@ -7,10 +7,9 @@
 #include <set>
 
 #include "sweep/report_data.h"
+#include "io/json_number.h"
 
 namespace edac::sweep {
-
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
@@ -123,8 +122,8 @@ void write_figure_data(const std::vector<RunRow>& rows, const GroupBy& group_by,
           char* end = nullptr;
           const double x_number = std::strtod(x.c_str(), &end);
           points.push_back({{"x", *end == 0 && !x.empty() ? nlohmann::json(x_number) : nlohmann::json(x)},
-                            {"last_mean", number(l.mean)}, {"last_std", number(l.n > 1 ? l.std : NAN)},
-                            {"best_mean", number(b.mean)}, {"best_std", number(b.n > 1 ? b.std : NAN)}, {"n", l.n}});
+                            {"last_mean", io::json_number(l.mean)}, {"last_std", io::json_number(l.n > 1 ? l.std : NAN)},
+                            {"best_mean", io::json_number(b.mean)}, {"best_std", io::json_number(b.n > 1 ? b.std : NAN)}, {"n", l.n}});
           versus_csv += csv_field(task) + "," + x_key + "," + csv_field(x) + "," + csv_field(name) + "," +
                         csv_field(s.algorithm) + "," + csv_number(l.mean) + "," + csv_number(l.n > 1 ? l.std : NAN) +
                         "," + csv_number(b.mean) + "," + csv_number(b.n > 1 ? b.std : NAN) + "," +

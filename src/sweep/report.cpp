@@ -18,6 +18,7 @@
 #include "sweep/report_data.h"
 #include "sweep/sweep_dir.h"
 #include "train/run_status.h"
+#include "io/json_number.h"
 
 namespace edac::sweep {
 namespace fs = std::filesystem;
@@ -293,13 +294,13 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
   // The tables' numbers as data (the dashboard's report page reads this, not the markdown).
   {
     nlohmann::json cells_json = nlohmann::json::array();
-    auto stat_json = [](const Stat& st) { return nlohmann::json{{"mean", number(st.mean)}, {"std", number(st.std)}, {"n", st.n}}; };
+    auto stat_json = [](const Stat& st) { return nlohmann::json{{"mean", io::json_number(st.mean)}, {"std", io::json_number(st.std)}, {"n", st.n}}; };
     for (const ReportCell& g : table.cells) {
       const std::string alg = published_for(g.group);
       nlohmann::json published = nlohmann::json::object();
       for (const char* src : {"paper", "corl_last", "corl_best"}) {
         const PublishedScore p = published_score(src, alg, g.task);
-        published[src] = {{"mean", number(p.mean)}, {"std", number(p.std)}};
+        published[src] = {{"mean", io::json_number(p.mean)}, {"std", io::json_number(p.std)}};
       }
       cells_json.push_back({{"task", g.task},
                             {"group", g.group},
@@ -308,7 +309,7 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
                             {"last_k", stat_json(g.last_k)},
                             {"at_updates", g.at_updates},
                             {"max_updates", g.max_updates},
-                            {"wall_s", number(g.wall_s)},
+                            {"wall_s", io::json_number(g.wall_s)},
                             {"published_algorithm", alg},
                             {"published", published}});
     }
@@ -321,10 +322,10 @@ ReportResult write_report(const std::vector<std::string>& inputs, const ReportOp
                            {"train_seed", r.status.config.train_seed},
                            {"state", train::run_state_name(r.status.state)},
                            {"updates", r.status.updates_done},
-                           {"last", number(r.status.last_score)},
-                           {"best", number(r.status.best_score)},
-                           {"last_k_mean", number(r.mean_last_k)},
-                           {"wall_s", number(r.status.wall_s)}});
+                           {"last", io::json_number(r.status.last_score)},
+                           {"best", io::json_number(r.status.best_score)},
+                           {"last_k_mean", io::json_number(r.mean_last_k)},
+                           {"wall_s", io::json_number(r.status.wall_s)}});
     // The tables as report.md shows them, so that the dashboard's report page shows the same.
     nlohmann::json tables_json = nlohmann::json::array();
     for (const Table& t : tables)

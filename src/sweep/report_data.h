@@ -23,8 +23,6 @@ inline double mean_of_last(const std::vector<double>& scores, int k) {
   return stat_of({scores.begin() + static_cast<std::ptrdiff_t>(from), scores.end()}).mean;
 }
 
-// JSON has no NaN: those are null.
-nlohmann::json number(double v);
 std::string csv_field(const std::string& s);
 std::string csv_number(double v);  // empty for NaN
 std::string short_count(long long n);  // 500000 -> "500k", 3000000 -> "3M"

@@ -5,6 +5,7 @@
 #include <map>
 
 #include "sweep/slurm.h"
+#include "io/json_number.h"
 
 namespace edac::sweep {
 namespace {
@@ -24,8 +25,6 @@ std::string duration(double s) {
   else std::snprintf(b, sizeof b, "%lldm%02llds", t / 60, t % 60);
   return b;
 }
-
-nlohmann::json number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
 
 }  // namespace
 
@@ -87,10 +86,10 @@ nlohmann::json status_json(const std::vector<StatusRow>& rows) {
                    {"updates_done", s.updates_done},
                    {"updates_planned", s.updates_planned},
                    {"evaluations", s.evaluations},
-                   {"last_score", number(s.last_score)},
-                   {"best_score", number(s.best_score)},
-                   {"updates_per_s", number(s.updates_per_s)},
-                   {"eta_s", number(s.eta_s())},
+                   {"last_score", io::json_number(s.last_score)},
+                   {"best_score", io::json_number(s.best_score)},
+                   {"updates_per_s", io::json_number(s.updates_per_s)},
+                   {"eta_s", io::json_number(s.eta_s())},
                    {"slurm", r.slurm}});
   }
   return out;

@@ -30,6 +30,7 @@
 #include "io/state_file.h"
 #include "io/append_file.h"
 #include "io/tensorboard.h"
+#include "io/json_number.h"
 #include "train/checkpoint.h"
 #include "train/dataset.h"
 #include "core/number_text.h"
@@ -74,7 +75,6 @@ void check_memory(const TrainConfig& c, const env::EnvSpec& spec) {
 
 void write_summary(const std::string& run_dir, const TrainConfig& c, const RunState& s, long long updates,
                    const std::string& status, const std::string& dataset) {
-  auto number_or_null = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); };
   nlohmann::json j{{"status", status},
                    {"algorithm", c.algorithm},
                    {"env_name", c.env_name},
@@ -83,10 +83,10 @@ void write_summary(const std::string& run_dir, const TrainConfig& c, const RunSt
                    {"epochs", s.epoch},
                    {"num_epochs", c.num_epochs},
                    {"updates", updates},
-                   {"last", {{"normalized_score", number_or_null(s.last_score)}, {"return", number_or_null(s.last_return)}}},
+                   {"last", {{"normalized_score", io::json_number(s.last_score)}, {"return", io::json_number(s.last_return)}}},
                    {"best",
-                    {{"normalized_score", number_or_null(s.best_score)},
-                     {"return", number_or_null(s.best_return)},
+                    {{"normalized_score", io::json_number(s.best_score)},
+                     {"return", io::json_number(s.best_return)},
                      {"epoch", s.best_epoch}}},
                    {"wall_s", s.wall_s}};
   io::write_file_atomically((fs::path(run_dir) / "summary.json").string(), j.dump(2) + "\n");

@@ -70,6 +70,12 @@ try {
   check(first === "sweep/n10-seed1", `sorted by best score, highest first: ${first}`);
   await page.fill("#filter input", "n10");
   check(await until(async () => (await rows.count()) === 2), `filter 'n10': ${await rows.count()} rows`);
+  check(await until(async () => (await dots.count()) === 4 + 4), `the filtered runs' points: ${await dots.count()} (want 8)`);
+  // A filter that leaves no run draws none (not every run).
+  await page.fill("#filter input", "no-such-run");
+  check(await until(async () => (await page.locator("#curves").innerText()).includes("No run matches the filter")),
+    `a filter matching nothing: ${await page.locator("#curves").innerText()}`);
+  check((await dots.count()) === 0, `no points drawn for no run: ${await dots.count()}`);
   await page.fill("#filter input", "");
 
   // One run being written: a point per complete line, one more when a line is appended.

@@ -100,13 +100,19 @@ def start(edac, runs, port="0"):
     return p, int(m.group(1))
 
 
-def get(port, path, timeout=10):
+def request(port, method, path, body=None, headers=None, timeout=10):
+    """(status, response headers, body bytes) of one request."""
     c = http.client.HTTPConnection("127.0.0.1", port, timeout=timeout)
-    c.request("GET", path)  # http.client sends the path as written: no ".." folding
+    c.request(method, path, body=body, headers=headers or {})  # the path as written: no ".." folding
     r = c.getresponse()
-    body = r.read()
+    data = r.read()
     c.close()
-    return r.status, body
+    return r.status, dict(r.getheaders()), data
+
+
+def get(port, path, timeout=10, headers=None):
+    status, _, body = request(port, "GET", path, headers=headers, timeout=timeout)
+    return status, body
 
 
 def get_json(port, path):

@@ -1,7 +1,7 @@
 """edac plot as a user runs it: a valid SVG with one line per run (or per group, with its mean
 ± std) and the published score of the runs' task as a dashed line, reference labels that lie
-close together stacked apart, a valid PNG, and bad input refused by name with any existing
-figure left as it was.
+close together stacked apart, a run named twice counted once, a valid PNG, and bad input refused
+by name with any existing figure left as it was.
 
     plot_test.py EDAC WORK
 """
@@ -65,6 +65,11 @@ def main():
     lines, dots, labels = lines_and_dots(out)
     check(lines == 3 and dots == 4 + 4 + 2, f"one line per run, a dot per score: {lines} lines, {dots} dots")
     check(labels == sorted(os.path.join(sweep, n) for n in ["n10-seed0", "n10-seed1", "n20-seed0"]), f"labels {labels}")
+
+    # A run named twice (on its own and inside its sweep, or as ./x and x) is one run, one seed.
+    r = plot(edac, sweep, os.path.join(sweep, "n10-seed0"), os.path.join(sweep, ".", "n10-seed0"), "--group-by", "num_critics",
+             "--out", out)
+    check(r.returncode == 0 and "3 runs" in r.stdout and "named twice" in r.stderr, f"a run named twice: {r.stdout} {r.stderr}")
 
     r = plot(edac, os.path.join(sweep, "n10-seed0"), os.path.join(sweep, "n10-seed1"), "--metric", "q_mean",
              "--group-by", "num_critics", "--out", out)

@@ -17,7 +17,7 @@ import time
 
 sys.path.insert(0, os.path.dirname(__file__))
 import fixture  # noqa: E402
-from fixture import check, get, get_json, start  # noqa: E402
+from fixture import check, get, get_json, request, start  # noqa: E402
 
 
 def main():
@@ -157,6 +157,35 @@ def main():
             status, body = get(port, path)
             check(status == 404 and fixture.SECRET.encode() not in body, f"{path}: {status} {body[:80]!r}")
 
+        # A range of a file is a 206 with exactly those bytes (a 200 would read as the whole file).
+        with open(os.path.join(runs, "sweep", "n10-seed0", "metrics.jsonl"), "rb") as f:
+            whole = f.read()
+        status, headers, part = request(port, "GET", "/files/sweep/n10-seed0/metrics.jsonl", headers={"Range": "bytes=5-24"})
+        check(status == 206 and part == whole[5:25] and headers.get("Content-Range") == f"bytes 5-24/{len(whole)}",
+              f"a range request: {status} {headers.get('Content-Range')} {part!r}")
+        status, _, full = request(port, "GET", "/files/sweep/n10-seed0/metrics.jsonl")
+        check(status == 200 and full == whole, f"the whole file, streamed: {status}, {len(full)} of {len(whole)} bytes")
+
+        # POST /api/curves: the run ids in a JSON body, for more runs than a URL holds.
+        ids = ["sweep/n10-seed0", "sweep/n10-seed1", "sweep/n20-seed0"]
+        status, _, body = request(port, "POST", "/api/curves", json.dumps({"metric": "normalized_score", "group_by": "num_critics",
+                                                                            "runs": ids}), {"Content-Type": "application/json"})
+        posted = json.loads(body)
+        _, got = get_json(port, "/api/curves?metric=normalized_score&group_by=num_critics&" + "&".join(f"run={i}" for i in ids))
+        check(status == 200 and posted == got, f"POST /api/curves answers as GET does: {status} {body[:200]!r}")
+        for payload, expected in [("[1]", "not a JSON object"), ('{"runs": "a"}', '"runs" must be a list'),
+                                  ('{"metric": 3}', '"metric" must be a string'), ('{"metrc": "x"}', 'unknown key "metrc"'),
+                                  ('{"metric": "normalized_score", "runs": ["nope"]}', "unknown run 'nope'")]:
+            status, _, body = request(port, "POST", "/api/curves", payload, {"Content-Type": "application/json"})
+            check(status == 400 and expected in json.loads(body).get("error", ""), f"POST /api/curves {payload}: {status} {body!r}")
+
+        # On 127.0.0.1 the dashboard answers only a loopback Host (not a rebound name), on any port (an SSH tunnel's).
+        status, body = get(port, "/api/runs", headers={"Host": "attacker.example:8787"})
+        check(status == 403 and b"Host" in body, f"a foreign Host header: {status} {body[:100]!r}")
+        for host in ["localhost:9000", f"127.0.0.1:{port}", "localhost"]:
+            status, _ = get(port, "/api/runs", headers={"Host": host})
+            check(status == 200, f"Host {host}: {status}")
+
         # 50 clients at once for 10 s: every request answered.
         answered, errors = [0] * 50, []
         stop_at = time.time() + 10
@@ -222,14 +251,34 @@ def check_sweep_folder(edac, work):
     for args in (["sweep", spec, "--dir", sweep, "--jobs", "1"], ["report", sweep, "--out", os.path.join(sweep, "report")]):
         r = subprocess.run([edac, *args], capture_output=True, text=True, timeout=120)
         check(r.returncode == 0, f"edac {' '.join(args)}: {r.stdout} {r.stderr}")
+    # A run of the sweep's manifest without its folder yet (a sweep stopped before it started):
+    # pending, as edac sweep status counts it.
+    with open(os.path.join(sweep, "manifest.json")) as f:
+        manifest = json.load(f)
+    planned = dict(manifest["runs"][0], id="later", run_dir="runs/later")
+    manifest["runs"].append(planned)
+    with open(os.path.join(sweep, "manifest.json"), "w") as f:
+        json.dump(manifest, f)
+    # A run folder whose name is not UTF-8 (a Latin-1 name): its id spells the byte as \xe9, and
+    # that id names it in the API and in /files/.
+    latin = os.path.join(root.encode(), b"caf\xe9")
+    shutil.copytree(os.path.join(sweep, "runs", os.listdir(os.path.join(sweep, "runs"))[0]).encode(), latin)
     server, port = start(edac, root)
     try:
         status, listing = get_json(port, "/api/sweeps")
         entries = {x["id"]: x for x in listing.get("sweeps", [])}
         tiny = entries.get("tiny", {})
         check(status == 200 and sorted(entries) == ["tiny", "tiny/report"] and tiny.get("manifest") and not tiny.get("report")
-              and tiny.get("runs") == 1 and tiny.get("states") == {"finished": 1} and tiny.get("reports") == ["tiny/report"],
-              f"a sweep folder with its report: {listing}")
+              and tiny.get("runs") == 2 and tiny.get("states") == {"finished": 1, "pending": 1}
+              and tiny.get("reports") == ["tiny/report"], f"a sweep folder with its report and a pending run: {listing}")
+        check(isinstance(entries.get("tiny/report", {}).get("report_time"), str), f"the report's time: {entries.get('tiny/report')}")
+        status, table = get_json(port, "/api/runs")
+        ids = [r["id"] for r in table["runs"]]
+        check("caf\\xe9" in ids, f"the Latin-1 folder's id: {ids}")
+        status, curves = get_json(port, "/api/curves?metric=normalized_score&run=caf%5Cxe9")
+        check(status == 200 and len(curves.get("groups", [])) == 1, f"its curve by that id: {status} {str(curves)[:200]}")
+        status, body = get(port, "/files/caf%5Cxe9/config.yaml")
+        check(status == 200 and b"num_critics" in body, f"its file by that id: {status} {body[:80]!r}")
         status, view = get_json(port, "/api/report?id=tiny/report")
         check(status == 200 and len(view["report"]["cells"]) == 1 and view["figures"][0]["task"] == "halfcheetah-random",
               f"the sweep's report: {status} {str(view)[:300]}")

@@ -2,7 +2,8 @@
 dashboard renders the fixture's trained checkpoint's episode, which decodes (ffprobe) as H.264 at
 480 x 320 with one frame per step of the same episode /api/rollout plays for that seed; a bad
 run, seed or checkpoint (missing, outside the run, not a policy) is a clean 4xx naming the
-problem; no temporary file is left and the runs folder is unchanged.
+problem; a range of it is a 206 with those bytes; no temporary file is left and the runs folder
+is unchanged.
 
     video_test.py EDAC WORK
 """
@@ -10,6 +11,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 
 sys.path.insert(0, os.path.dirname(__file__))
 import fixture  # noqa: E402
@@ -49,6 +51,14 @@ def main():
         check(int(s.get("nb_read_frames", -1)) == episode["length"],
               f"a frame per step of the episode: {s.get('nb_read_frames')} frames, {episode['length']} steps")
         print(f"rollout video: {len(body)} bytes, {s.get('nb_read_frames')} frames for {episode['length']} steps")
+        # A browser seeking in the video asks for a range: a 206 with those bytes of the same video,
+        # from the one kept (not rendered again).
+        started = time.time()
+        status, headers, part = fixture.request(port, "GET", "/api/rollout/video?run=trained&seed=4",
+                                                headers={"Range": "bytes=100-1099"}, timeout=300)
+        check(status == 206 and part == body[100:1100] and headers.get("Content-Range") == f"bytes 100-1099/{len(body)}",
+              f"a range of the video: {status} {headers.get('Content-Range')} {len(part)} bytes")
+        print(f"the same video again, a range of it: {time.time() - started:.2f} s")
 
         for query, code, expected in [("run=trained&checkpoint=nope.safetensors", 404, "no checkpoint 'nope.safetensors'"),
                                       ("run=trained&checkpoint=../config.yaml", 404, "no checkpoint"),

@@ -7,6 +7,7 @@ import {startMinCriticsFigure, startPoseFigure} from "./explainers.js";
 import {startRolloutViewer} from "./rollout_viewer.js";
 import {startCriticsPanel} from "./critics_panel.js";
 import {startReportPage} from "./report_page.js";
+import {element, getJSON} from "./page_helpers.js";
 
 const POLL_MS = 2000;
 
@@ -61,17 +62,6 @@ function visibleRuns() {
     if (y === "" || y == null) return -1;
     return (x < y ? -1 : 1) * state.sort.dir;
   });
-}
-
-function element(tag, attributes = {}, children = []) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attributes)) {
-    if (k === "text") e.textContent = v;
-    else if (k.startsWith("on")) e.addEventListener(k.slice(2), v);
-    else e.setAttribute(k, v);
-  }
-  for (const c of children) e.append(c);
-  return e;
 }
 
 function renderTable() {
@@ -141,35 +131,48 @@ function renderControls() {
   document.getElementById("curve-controls").replaceChildren(metric, group);
 }
 
-async function getJSON(url) {
-  const response = await fetch(url, {cache: "no-store"});
-  const body = await response.json();
-  if (!response.ok) throw new Error(body.error || `${response.status}`);
-  return body;
-}
-
-let curvesBusy = false;
+// One request at a time; a change made while one is out (a metric picked, a run checked) is
+// drawn as soon as it returns, not at the next poll. The figure is rebuilt only when its data
+// changed, so a tooltip being read is not swept away every POLL_MS.
+let curvesBusy = false, curvesAgain = false, drawnCurves = "";
 async function refreshCurves() {
   const target = document.getElementById("curves");
-  if (curvesBusy) return;
+  if (curvesBusy) {
+    curvesAgain = true;
+    return;
+  }
   if (!state.metric) {
     target.replaceChildren(element("p", {class: "note", text: "No run has logged a metric yet."}));
+    drawnCurves = "";
+    return;
+  }
+  const ids = state.checked.size > 0 ? [...state.checked] : visibleRuns().map((r) => r.id);
+  if (ids.length === 0) {  // the filter leaves no run: nothing to draw (no ids would mean every run)
+    target.replaceChildren(element("p", {class: "note", text: "No run matches the filter."}));
+    drawnCurves = "";
     return;
   }
   curvesBusy = true;
   try {
-    const ids = state.checked.size > 0 ? [...state.checked] : visibleRuns().map((r) => r.id);
-    const query = new URLSearchParams({metric: state.metric});
-    if (state.groupBy) query.set("group_by", state.groupBy);
-    for (const id of ids) query.append("run", id);
-    const data = await getJSON(`/api/curves?${query}`);
-    const figure = curveFigure(data, {document, width: Math.max(480, target.clientWidth || 760)});
-    figure.id = "curve-figure";
-    target.replaceChildren(figure);
+    // POST: the ids of a large sweep do not fit in a URL.
+    const data = await getJSON("/api/curves", {metric: state.metric, group_by: state.groupBy, runs: ids});
+    const width = Math.max(480, target.clientWidth || 760);
+    const key = JSON.stringify([data, width]);
+    if (key !== drawnCurves) {
+      const figure = curveFigure(data, {document, width});
+      figure.id = "curve-figure";
+      target.replaceChildren(figure);
+      drawnCurves = key;
+    }
   } catch (error) {
     target.replaceChildren(element("p", {class: "error", text: String(error.message)}));
+    drawnCurves = "";
   } finally {
     curvesBusy = false;
+  }
+  if (curvesAgain) {
+    curvesAgain = false;
+    await refreshCurves();
   }
 }
 

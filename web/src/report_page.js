@@ -4,23 +4,7 @@
 // learning curves drawn by the same figure code as the dashboard's curves and edac plot.
 import * as Inputs from "@observablehq/inputs";
 import {curveFigure} from "./curve_figure.js";
-
-function element(tag, attributes = {}, children = []) {
-  const e = document.createElement(tag);
-  for (const [k, v] of Object.entries(attributes)) {
-    if (k === "text") e.textContent = v;
-    else e.setAttribute(k, v);
-  }
-  for (const c of children) e.append(c);
-  return e;
-}
-
-async function getJSON(url) {
-  const response = await fetch(url, {cache: "no-store"});
-  const body = await response.json();
-  if (!response.ok) throw new Error(body.error || `${response.status}`);
-  return body;
-}
+import {element, getJSON} from "./page_helpers.js";
 
 // One of edac report's tables as report.json holds it (the very rows of report.md): a row per
 // task, a column per group, the published numbers beside them.

@@ -42,7 +42,10 @@ export function startRolloutViewer(getRuns) {
   const stage = document.getElementById("rollout");
   const traces = document.getElementById("rollout-traces");
   const note = document.getElementById("rollout-note");
-  let rollout = null, t = 0, playing = false, last = 0, scrub = null, play = null;
+  // Playing: step t is where the clock says, (now − started) / dt steps from where play began,
+  // so the robot moves in real time at any screen rate (the hopper's 125 steps per second are
+  // more than a 60 Hz screen's frames: some steps are not drawn).
+  let rollout = null, t = 0, playing = false, startedAt = 0, startedStep = 0, scrub = null, play = null;
 
   function draw() {
     if (!rollout) return;
@@ -61,9 +64,9 @@ export function startRolloutViewer(getRuns) {
 
   function tick(now) {
     if (!playing || !rollout) return;
-    if (now - last >= rollout.dt * 1000) {  // real time: one env step per dt
-      last = now;
-      t = (t + 1) % rollout.frames.length;
+    const step = (startedStep + Math.floor((now - startedAt) / (rollout.dt * 1000))) % rollout.frames.length;
+    if (step !== t) {
+      t = step;
       scrub.value = t;
       draw();
     }
@@ -85,11 +88,17 @@ export function startRolloutViewer(getRuns) {
     scrub.id = "rollout-scrub";
     scrub.addEventListener("input", () => {
       t = scrub.value;
+      startedAt = performance.now();  // playing on from the step scrubbed to
+      startedStep = t;
       draw();
     });
     play = Inputs.button([["play / pause", () => {
       playing = !playing;
-      if (playing) requestAnimationFrame(tick);
+      if (playing) {
+        startedAt = performance.now();
+        startedStep = t;
+        requestAnimationFrame(tick);
+      }
     }]]);
     play.id = "rollout-play";
     // The same episode as a video, rendered by MuJoCo on the server (edac render's code).
@@ -100,7 +109,7 @@ export function startRolloutViewer(getRuns) {
       player.width = 480;
       player.src = `/api/rollout/video?${query}`;
       document.getElementById("rollout-video").replaceChildren(player, Object.assign(document.createElement("p"),
-        {className: "note", textContent: "Rendering on the server (MuJoCo, software OpenGL): about 20 s for 1000 steps."}));
+        {className: "note", textContent: "Rendering on the server (MuJoCo, software OpenGL): about 12 s for 1000 steps; kept, so it plays at once the next time."}));
     }]]);
     video.id = "rollout-video-button";
     document.getElementById("rollout-player").replaceChildren(play, scrub, video);
@@ -114,7 +123,7 @@ export function startRolloutViewer(getRuns) {
     let checkpoint = null;
     const pick = () => {
       const names = run.value.checkpoints;
-      checkpoint = Inputs.select(names, {label: "checkpoint", value: names.includes("best.safetensors") ? "best.safetensors" : names[names.length - 1]});
+      checkpoint = Inputs.select(names, {label: "checkpoint", value: run.value.default_checkpoint});
       checkpoint.id = "rollout-checkpoint";
       checkpointBox.replaceChildren(checkpoint);
     };
