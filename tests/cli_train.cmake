@@ -106,6 +106,67 @@ if(NOT before STREQUAL after)
   message(FATAL_ERROR "a refused run changed metrics.jsonl")
 endif()
 
+# --overwrite replaces a run only once the new one has run an update: a learner that cannot be
+# built (bf16 on a CPU that oneDNN is told lacks it) leaves the old results as they were.
+file(GLOB old_files ${WORK}/run/* ${WORK}/run/checkpoints/*)
+foreach(f ${old_files})
+  if(NOT IS_DIRECTORY ${f} AND NOT f MATCHES "/\\.lock$")  # the lock names its holder, not a result
+    file(SHA256 ${f} h)
+    list(APPEND old_hashes "${f}=${h}")
+  endif()
+endforeach()
+execute_process(COMMAND ${CMAKE_COMMAND} -E env ONEDNN_MAX_CPU_ISA=AVX2 ${EDAC} train ${small} --run_dir ${WORK}/run
+                        --overwrite --precision bf16
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(rc EQUAL 0)
+  message(FATAL_ERROR "bf16 without bf16 support trained: ${out}")
+endif()
+foreach(entry ${old_hashes})
+  string(REPLACE "=" ";" pair "${entry}")
+  list(GET pair 0 f)
+  list(GET pair 1 h)
+  if(NOT EXISTS ${f})
+    message(FATAL_ERROR "a failed --overwrite removed ${f}:\n${err}")
+  endif()
+  file(SHA256 ${f} now)
+  if(NOT now STREQUAL h)
+    message(FATAL_ERROR "a failed --overwrite changed ${f}:\n${err}")
+  endif()
+endforeach()
+
+# --resume with --print-config prints what the resume would train, and trains nothing.
+file(SHA256 ${WORK}/run/metrics.jsonl before)
+edac(train --resume ${WORK}/run --num_epochs 6 --print-config)
+expect_ok("resume --print-config")
+string(FIND "${out}" "num_epochs: 6" at)
+file(SHA256 ${WORK}/run/metrics.jsonl after)
+if(at EQUAL -1 OR NOT before STREQUAL after)
+  message(FATAL_ERROR "resume --print-config: printed\n${out}\nand metrics changed: ${before} -> ${after}")
+endif()
+
+# A resume asking for fewer epochs than are done says so, not that the checkpoint was altered.
+edac(train --resume ${WORK}/run --num_epochs 2)
+expect_error("fewer epochs" "this run has done 4 epochs; num_epochs must be at least that")
+
+# A dataset given relative is stored absolute, so a resume from elsewhere finds it; a moved
+# dataset is named on resume.
+file(COPY ${WORK}/hc.hdf5 DESTINATION ${WORK}/data)
+execute_process(COMMAND ${EDAC} train --dataset data/hc.hdf5 --env_name halfcheetah-medium-v2 --num_critics 3
+                        --hidden_dim 32 --num_epochs 2 --num_updates_on_epoch 30 --eval_every 2 --eval_episodes 2
+                        --threads 2 --progress none --run_dir rel-run
+                WORKING_DIRECTORY ${WORK} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+expect_ok("train with a relative dataset")
+file(READ ${WORK}/rel-run/config.yaml rel_config)
+string(FIND "${rel_config}" "dataset: \"${WORK}/data/hc.hdf5\"" at)
+if(at EQUAL -1)
+  message(FATAL_ERROR "a relative dataset is stored as given:\n${rel_config}")
+endif()
+file(RENAME ${WORK}/data ${WORK}/moved)
+edac(train --resume ${WORK}/rel-run --num_epochs 3 --progress none)
+expect_error("resume after the dataset moved" "does not exist")
+edac(train --resume ${WORK}/rel-run --num_epochs 3 --progress none --dataset ${WORK}/moved/hc.hdf5)
+expect_ok("resume with the moved dataset named")
+
 # eval: a run directory (newest checkpoint), its best checkpoint, an exported actor.
 edac(eval ${WORK}/run --episodes 2 --json)
 expect_ok("eval run dir")

@@ -124,6 +124,48 @@ load_model: ""
   EXPECT_NE(error_of([] { from_yaml("bc_steps: 1000\n"); }).find("bc_steps"), std::string::npos);
 }
 
+TEST(TrainConfig, CorlFilesTrainTheAlgorithmTheirNameSays) {
+  // CORL's SAC-N files have no algorithm and no eta: without its name, edac would train EDAC.
+  std::vector<std::string> notes;
+  const TrainConfig sac_n = from_yaml("name: SAC-N\nnum_critics: 10\nenv_name: halfcheetah-medium-v2\n", &notes);
+  EXPECT_EQ(sac_n.algorithm, "sac-n");
+  ASSERT_FALSE(notes.empty());
+  EXPECT_NE(notes[0].find("training sac-n, as CORL's 'name' says"), std::string::npos) << notes[0];
+  // An algorithm key chooses; the name is then a wandb name.
+  EXPECT_EQ(from_yaml("name: SAC-N\nalgorithm: edac\n").algorithm, "edac");
+  // A name that is no learner is only a wandb name.
+  EXPECT_EQ(from_yaml("name: my-run\n").algorithm, "edac");
+
+  // CORL's cql.py: reward_scale 5 and reward_bias -1 by default, policy_lr is also the α lr,
+  // and seed also seeds the evaluation; a key the file sets stays as set.
+  const TrainConfig cql = from_yaml("name: CQL\nseed: 3\npolicy_lr: 3.0e-05\nnormalize_reward: true\n");
+  EXPECT_EQ(cql.algorithm, "cql");
+  EXPECT_EQ(cql.reward_scale, 5.0);
+  EXPECT_EQ(cql.reward_bias, -1.0);
+  EXPECT_EQ(cql.alpha_learning_rate, 3e-5);
+  EXPECT_EQ(cql.eval_seed, 3);
+  const TrainConfig set = from_yaml("name: CQL\nreward_scale: 1.0\nreward_bias: 0.0\neval_seed: 42\nseed: 3\n");
+  EXPECT_EQ(set.reward_scale, 1.0);
+  EXPECT_EQ(set.reward_bias, 0.0);
+  EXPECT_EQ(set.eval_seed, 42);
+  EXPECT_EQ(from_yaml("name: BC\nseed: 5\n").eval_seed, 5);
+
+  // As in CORL, reward_scale and reward_bias belong to normalize_reward: without it, a note.
+  std::vector<std::string> resolved_notes;
+  train::resolve_new_run({"", "", {{"reward_scale", "2"}}}, [&](const std::string& n) { resolved_notes.push_back(n); });
+  ASSERT_EQ(resolved_notes.size(), 1u);
+  EXPECT_NE(resolved_notes[0].find("not used"), std::string::npos) << resolved_notes[0];
+}
+
+TEST(TrainConfig, OneKeyUnderTwoSpellingsInAFileIsRefused) {
+  const std::string seed = error_of([] { from_yaml("seed: 3\ntrain_seed: 7\n"); });
+  EXPECT_NE(seed.find("cfg.yaml:2:1: key 'train_seed' appears twice: 'seed' at cfg.yaml:1:1 sets train_seed too"),
+            std::string::npos)
+      << seed;
+  const std::string env = error_of([] { from_yaml("env: hopper-medium-v2\nenv-name: walker2d-medium-v2\n"); });
+  EXPECT_NE(env.find("appears twice: 'env' at cfg.yaml:1:1 sets env_name too"), std::string::npos) << env;
+}
+
 TEST(TrainConfig, ErrorsNameTheKeyAndTheLineAndColumn) {
   const std::string malformed = error_of([] { from_yaml("eta: 1.0\nnum_critics: [3, 4\n"); });
   EXPECT_NE(malformed.find("cfg.yaml:"), std::string::npos) << malformed;

@@ -12,6 +12,10 @@ orthogonal_init: true
 q_n_hidden_layers: 3
 normalize: true
 normalize_reward: true
+# CORL's cql.py declares reward_scale and reward_bias twice; the later 5.0 and -1.0 are what its
+# hopper-medium run used, on top of the normalisation.
+reward_scale: 5.0
+reward_bias: -1.0
 num_epochs: 1000
 eval_every: 5
 env_name: "hopper-medium-v2"

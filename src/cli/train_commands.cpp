@@ -67,6 +67,12 @@ int run_train(const TrainArgs& a, const CLI::App& cmd) {
     if (!a.config_file.empty() || !a.preset.empty() || a.overwrite)
       throw Error("--resume continues a run as it was configured; it cannot be combined with --config, --preset or "
                   "--overwrite");
+    if (a.print_config) {  // what the resume would train, and nothing else
+      train::TrainConfig config = train::resolve_resume(a.resume, overrides).config;
+      train::resolve_defaults(config);
+      std::cout << train::to_yaml(config, /*only_keys_read=*/true);
+      return 0;
+    }
     result = train::resume(a.resume, overrides, hooks);
   } else {
     train::ResolvedConfig resolved = train::resolve_new_run(

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -101,15 +102,27 @@ void write_file_atomically(const std::string& path, const std::string& bytes) {
     }
     done += static_cast<std::size_t>(n);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+  const bool synced = ::fsync(fd) == 0;
+  const bool closed = ::close(fd) == 0;  // closed whatever fsync said: a long process must not leak it
+  if (!synced || !closed) {
     std::filesystem::remove(tmp);
-    throw Error(path + ": cannot flush to disk");
+    throw Error(path + ": cannot flush to disk: " + std::strerror(errno));
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) {
     std::filesystem::remove(tmp);
     throw Error(path + ": cannot move the finished file into place: " + ec.message());
+  }
+  // The rename itself durable too: after a host crash the folder holds the new file, not a
+  // checkpoint pruned on the strength of one that never reached the disk.
+  const std::string folder = std::filesystem::path(path).parent_path().empty()
+                                 ? std::string(".")
+                                 : std::filesystem::path(path).parent_path().string();
+  const int dir_fd = ::open(folder.c_str(), O_RDONLY | O_DIRECTORY);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
   }
 }
 

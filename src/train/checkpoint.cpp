@@ -74,6 +74,9 @@ void check_run_files(const std::string& path, const RunState& s) {
 // Fields that must agree with each other and with the config before anything is resumed.
 void check_run_state(const std::string& path, const RunState& s, const TrainConfig& c, long long updates) {
   auto fail = [&](const std::string& what) { throw Error(path + ": " + what + " (the checkpoint was altered?)"); };
+  if (s.epoch > c.num_epochs)
+    throw FewerEpochsThanDone(path + ": this run has done " + std::to_string(s.epoch) + " epochs; num_epochs must be at least that (" +
+                std::to_string(c.num_epochs) + " asked)");
   if (s.epoch < 0 || s.epoch > c.num_epochs)
     fail("run.epoch = " + std::to_string(s.epoch) + " is outside 0.." + std::to_string(c.num_epochs) + " (num_epochs)");
   if (s.update_in_epoch < 0 || s.update_in_epoch >= std::max(c.num_updates_on_epoch, 1))
@@ -174,7 +177,8 @@ std::vector<std::pair<long long, std::string>> step_checkpoints(const std::strin
     const std::string name = entry.path().filename().string();
     if (name.rfind("step_", 0) != 0 || entry.path().extension() != ".safetensors") continue;
     const std::string digits = name.substr(5, name.size() - 5 - std::string(".safetensors").size());
-    if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit)) continue;
+    // 18 digits at most: a longer name (a typo, a copy) is no checkpoint edac wrote, and is left out.
+    if (digits.empty() || digits.size() > 18 || !std::all_of(digits.begin(), digits.end(), ::isdigit)) continue;
     out.emplace_back(std::stoll(digits), entry.path().string());
   }
   std::sort(out.begin(), out.end());

@@ -3,6 +3,7 @@
 // a policy file, and the run's counters, streams and file offsets in the metadata, with a
 // checksum over all tensor data.
 #pragma once
+#include "core/error.h"
 #include <cmath>
 #include <string>
 #include <utility>
@@ -42,8 +43,15 @@ nn::TanhGaussianActor<float> evaluation_actor(const algo::Learner& learner, cons
 
 void save_checkpoint(const std::string& path, algo::Learner& learner, const RunState& state, const TrainConfig& config,
                      const PreparedData& data);
+// A resume asking for fewer epochs than the checkpoint has done: not damage, so no older
+// checkpoint is offered instead.
+struct FewerEpochsThanDone : Error {
+  using Error::Error;
+};
+
 // Reads and checks a checkpoint (format, checksum, config and dataset fingerprints), then
-// fills the learner and the state. Returns a note for the user, or empty.
+// fills the learner and the state. Returns a note for the user, or empty. Throws
+// FewerEpochsThanDone when config.num_epochs is below the epochs it has done.
 std::string load_checkpoint(const std::string& path, algo::Learner& learner, RunState& state,
                             const TrainConfig& config, const PreparedData& data);
 

@@ -11,6 +11,7 @@
 #include <functional>
 #include <iomanip>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <variant>
@@ -54,8 +55,8 @@ const std::vector<Option>& options() {
     const std::vector<Option> run_keys = {
       {"normalize", &TrainConfig::normalize, "Normalise observations by the dataset's mean and std"},
       {"normalize_reward", &TrainConfig::normalize_reward, "Scale rewards by 1000 / (max - min episode return)"},
-      {"reward_scale", &TrainConfig::reward_scale, "Reward multiplier (after normalize_reward)"},
-      {"reward_bias", &TrainConfig::reward_bias, "Reward offset (after reward_scale)"},
+      {"reward_scale", &TrainConfig::reward_scale, "Reward multiplier, with normalize_reward (as CORL)"},
+      {"reward_bias", &TrainConfig::reward_bias, "Reward offset after reward_scale, with normalize_reward (as CORL)"},
       {"buffer_size", &TrainConfig::buffer_size, "Replay capacity; 0: the dataset's size; a larger dataset is an error"},
       {"num_epochs", &TrainConfig::num_epochs, "Epochs"},
       {"num_updates_on_epoch", &TrainConfig::num_updates_on_epoch, "Gradient updates per epoch"},
@@ -104,7 +105,7 @@ std::string value_text(const TrainConfig& c, const Field& f) {
 void set_field(TrainConfig& c, const Option& o, const std::string& text, bool is_null, const std::string& where) {
   const std::string name = o.name;
   auto fail = [&](const std::string& expected) {
-    throw Error(where + ": " + name + ": expected " + expected + ", got '" + text + "'");
+    throw Error(where + ": " + name + ": expected " + expected + ", got '" + printable(text) + "'");
   };
   std::visit(
       [&](auto member) {
@@ -187,12 +188,12 @@ void apply_key(TrainConfig& c, std::string key, const std::string& text, bool is
     }
     if (!ok)
       throw Error(where + ": " + key + ": only " + (required.empty() ? "an empty value" : required) +
-                  " is supported (" + f.why + "); got '" + text + "'");
+                  " is supported (" + f.why + "); got '" + printable(text) + "'");
     return;
   }
   if (key == "use_automatic_entropy_tuning") {
     bool b = true;
-    if (!parse_bool(text, b)) throw Error(where + ": " + key + ": expected true or false, got '" + text + "'");
+    if (!parse_bool(text, b)) throw Error(where + ": " + key + ": expected true or false, got '" + printable(text) + "'");
     c.temperature = b ? "learned" : "fixed";
     if (origins) (*origins)["temperature"] = where;
     return;
@@ -200,7 +201,7 @@ void apply_key(TrainConfig& c, std::string key, const std::string& text, bool is
   if (key == "max_timesteps" || key == "eval_freq" || key == "max_traj_len") {
     long long v = 0;
     if (is_null || !parse_integer(text, v) || v < 1)
-      throw Error(where + ": " + key + ": expected a positive integer, got '" + text + "'");
+      throw Error(where + ": " + key + ": expected a positive integer, got '" + printable(text) + "'");
     if (key == "max_timesteps") steps.max_timesteps = {v, where};
     else if (key == "eval_freq") steps.eval_freq = {v, where};
     else if (v != 1000) throw Error(where + ": max_traj_len: only 1000 (the envs' episode length) is supported");
@@ -211,7 +212,7 @@ void apply_key(TrainConfig& c, std::string key, const std::string& text, bool is
     return;
   }
   const std::string near = nearest(key, all_key_names());
-  throw Error(where + ": unknown key '" + key + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
+  throw Error(where + ": unknown key '" + printable(key) + "'" + (near.empty() ? "" : "; did you mean '" + near + "'?") +
               " (edac train --help lists every key)");
 }
 
@@ -278,18 +279,56 @@ void apply_yaml(TrainConfig& config, const std::string& text, const std::string&
   if (!root.IsMap()) throw Error(at(source, root.Mark()) + ": a config file must be a mapping of key: value");
   StepCounts own;
   StepCounts& steps = pending ? *pending : own;
-  std::map<std::string, YAML::Mark> seen;
+  // By the key each name sets: `seed` and `train_seed`, or `env` and `env-name`, in one file are
+  // one key given twice, whichever spelling each uses.
+  std::map<std::string, std::pair<std::string, YAML::Mark>> seen;
+  bool sets_algorithm = false;
+  std::optional<std::pair<std::string, std::string>> corl_name;  // CORL's `name:` (its value, where)
   for (const auto& item : root) {
     const YAML::Node& key = item.first;
     const YAML::Node& value = item.second;
     if (!key.IsScalar()) throw Error(at(source, key.Mark()) + ": keys must be plain names");
     const std::string name = key.Scalar();
-    if (!seen.emplace(name, key.Mark()).second)
-      throw Error(at(source, key.Mark()) + ": key '" + name + "' appears twice");
+    std::string canonical = name;
+    std::replace(canonical.begin(), canonical.end(), '-', '_');
+    if (auto a = aliases().find(canonical); a != aliases().end()) canonical = a->second;
+    if (const auto [it, fresh] = seen.emplace(canonical, std::pair{name, key.Mark()}); !fresh) {
+      const std::string first = it->second.first;
+      const std::string first_at = at(source, it->second.second);
+      throw Error(at(source, key.Mark()) + ": key '" + printable(name) + "' appears twice" +
+                  (first == name ? " (first at " + first_at + ")"
+                                 : ": '" + printable(first) + "' at " + first_at + " sets " + canonical + " too"));
+    }
     if (!value.IsScalar() && !value.IsNull())
-      throw Error(at(source, value.Mark()) + ": " + name + ": expected a single value, not a list or mapping");
+      throw Error(at(source, value.Mark()) + ": " + printable(name) + ": expected a single value, not a list or mapping");
+    if (canonical == "algorithm") sets_algorithm = true;
+    // CORL's files name their algorithm only in `name` (a wandb run name): "SAC-N", "EDAC", "CQL", "BC".
+    if (canonical == "name" && value.IsScalar()) {
+      const auto names = algo::learner_names();
+      if (std::find(names.begin(), names.end(), lower(value.Scalar())) != names.end()) {
+        corl_name = {lower(value.Scalar()), at(source, value.Mark())};
+        continue;
+      }
+    }
     apply_key(config, name, value.IsNull() ? std::string() : value.Scalar(), value.IsNull(), at(source, value.Mark()),
               notes, steps, origins);
+  }
+  if (corl_name) {
+    const auto& [algorithm, where] = *corl_name;
+    if (sets_algorithm) {
+      notes.push_back(where + ": 'name' accepted and not used (wandb; the file's algorithm key chooses the learner)");
+    } else {
+      // Without this, a CORL SAC-N file (no algorithm, no eta) would train edac's default, EDAC with eta 1.
+      config.algorithm = algorithm;
+      if (origins) (*origins)["algorithm"] = where;
+      notes.push_back(where + ": training " + algorithm + ", as CORL's 'name' says (the file has no algorithm key)" +
+                      (algorithm == "sac-n" || algorithm == "edac"
+                           ? "; CORL's update order is update_order: corl, edac's default is the official code's"
+                           : ""));
+      std::set<std::string> keys;
+      for (const auto& [key, first] : seen) keys.insert(key);
+      apply_corl_script_defaults(config, algorithm, keys, where, notes, origins);
+    }
   }
   if (!pending) resolve_step_counts(config, steps, origins);
 }

@@ -34,4 +34,22 @@ const std::vector<FixedKey>& fixed_keys() {
   return table;
 }
 
+void apply_corl_script_defaults(TrainConfig& config, const std::string& algorithm, const std::set<std::string>& keys_in_file,
+                                const std::string& where, std::vector<std::string>& notes, ConfigOrigins* origins) {
+  auto set = [&](const char* key, auto field, auto value, const std::string& why) {
+    if (keys_in_file.count(key)) return;
+    config.*field = value;
+    if (origins) (*origins)[key] = where;
+    notes.push_back(where + ": " + key + " set as CORL's " + algorithm + " script runs (" + why + ")");
+  };
+  if (algorithm == "cql") {
+    set("reward_scale", &TrainConfig::reward_scale, 5.0, "its default; used with normalize_reward");
+    set("reward_bias", &TrainConfig::reward_bias, -1.0, "its default; used with normalize_reward");
+    if (keys_in_file.count("actor_learning_rate"))
+      set("alpha_learning_rate", &TrainConfig::alpha_learning_rate, config.actor_learning_rate, "policy_lr also sets it");
+  }
+  if ((algorithm == "cql" || algorithm == "bc") && keys_in_file.count("train_seed"))
+    set("eval_seed", &TrainConfig::eval_seed, config.train_seed, "seed also seeds its evaluation");
+}
+
 }  // namespace edac::train

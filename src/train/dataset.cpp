@@ -79,16 +79,15 @@ PreparedData prepare_data(const TrainConfig& c, const env::EnvSpec& spec) {
                 std::to_string(c.buffer_size) + " (raise buffer_size or set it to 0)");
 
   if (c.normalize_reward) {
-    // CORL's modify_reward for MuJoCo: r · 1000 / (max − min episode return).
+    // CORL's modify_reward for MuJoCo: r · 1000 / (max − min episode return), then
+    // · reward_scale + reward_bias (which CORL applies only here, with normalize_reward).
     const data::ReturnStats stats = data::return_stats(data::split_episodes(ds));
     const double range = stats.max - stats.min;
     if (stats.episodes < 1 || !(range > 0))
       throw Error(p.path + ": normalize_reward needs complete episodes with different returns");
     const double scale = spec.max_episode_steps / range;
-    for (auto& r : t.rewards) r = static_cast<float>(r * scale);
+    for (auto& r : t.rewards) r = static_cast<float>(r * scale * c.reward_scale + c.reward_bias);
   }
-  if (c.reward_scale != 1.0 || c.reward_bias != 0.0)
-    for (auto& r : t.rewards) r = static_cast<float>(r * c.reward_scale + c.reward_bias);
 
   if (c.normalize) {
     // CORL: mean and std of the dataset's observations, std + 1e-3.

@@ -16,6 +16,9 @@ ResolvedConfig resolve_new_run(const ConfigSources& sources, const std::function
   for (const auto& [key, value] : sources.overrides)
     apply_override(r.config, key, value, r.notes, &r.origins, &steps);
   resolve_step_counts(r.config, steps, &r.origins);
+  if (!r.config.normalize_reward && (r.config.reward_scale != 1.0 || r.config.reward_bias != 0.0))
+    r.notes.push_back("reward_scale and reward_bias accepted and not used: as in CORL, they are part of normalize_reward, "
+                      "which is off");
   if (on_note)
     for (const auto& note : r.notes) on_note(note);
   validate(r.config, r.origins);
@@ -36,10 +39,16 @@ ResumedConfig resolve_resume(const std::string& run_dir,
   for (const auto& [key, value] : overrides) {
     std::string k = key;
     std::replace(k.begin(), k.end(), '-', '_');
-    if (k != "threads" && k != "eval_envs" && k != "progress" && k != "num_epochs" && k != "keep_checkpoints")
-      throw Error("--" + key + ": cannot be changed on --resume (only threads, eval_envs, progress, keep_checkpoints "
-                  "and num_epochs can); start a new run for other settings");
-    apply_override(c, k, value, notes, &origins);
+    // Where the dataset is may change (a moved file, another machine's path): the checkpoint's
+    // dataset fingerprint checks that it is the same data.
+    if (k != "threads" && k != "eval_envs" && k != "progress" && k != "num_epochs" && k != "keep_checkpoints" &&
+        k != "dataset" && k != "data_dir")
+      throw Error("--" + key + ": cannot be changed on --resume (only threads, eval_envs, progress, keep_checkpoints, "
+                  "num_epochs, and dataset or data_dir for the same data moved, can); start a new run for other settings");
+    std::string v = value;
+    if ((k == "dataset" || k == "data_dir") && !v.empty() && std::filesystem::path(v).is_relative())
+      v = std::filesystem::absolute(v).lexically_normal().string();  // stored absolute, as a new run's
+    apply_override(c, k, v, notes, &origins);
     r.changed_by_overrides = true;
   }
   validate(c, origins);

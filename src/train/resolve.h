@@ -36,7 +36,8 @@ struct ResumedConfig {
 };
 
 // config.yaml of `run_dir` with `overrides`, which may change only what does not change
-// results (threads, eval_envs, progress, keep_checkpoints) and num_epochs (to extend a run).
+// results (threads, eval_envs, progress, keep_checkpoints), num_epochs (to extend a run), and
+// dataset or data_dir (the same data moved: the checkpoint's dataset fingerprint checks it).
 ResumedConfig resolve_resume(const std::string& run_dir,
                              const std::vector<std::pair<std::string, std::string>>& overrides);
 

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -22,7 +23,6 @@
 #include "data/dataset.h"
 #include "env/environment.h"
 #include "nn/gemm.h"
-#include "collect/collect.h"
 #include "eval/actor_policy.h"
 #include "policy/actor_file.h"
 #include "io/run_lock.h"
@@ -117,8 +117,11 @@ struct RunFiles {
 };
 
 // The loop shared by new and resumed runs.
+// `replace_old_run` (a new run with --overwrite) removes the old run's results: called only once
+// the first update has run, so that a learner that cannot be built or run (bf16 on a CPU
+// without it, a failing first update) leaves the old results as they were.
 TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string& run_dir, bool resuming,
-                     bool rewrite_config, const TrainHooks& hooks) {
+                     bool rewrite_config, const TrainHooks& hooks, const std::function<void()>& replace_old_run = {}) {
   const env::EnvSpec spec = env::env_spec(c.env_name);
   const int threads = c.threads > 0 ? c.threads : available_cores();
   const int eval_envs = c.eval_envs > 0 ? c.eval_envs : threads;
@@ -135,9 +138,24 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   if (resuming) {
     io::remove_temporary_files((dir / "checkpoints").string());
     const auto checkpoints = step_checkpoints(run_dir);
-    if (checkpoints.empty())
+    if (checkpoints.empty()) {
+      std::error_code ec;
+      if (fs::exists(dir / "checkpoints" / "best.safetensors", ec))
+        throw Error(run_dir + ": no step checkpoint to resume from; its checkpoints/best.safetensors is still a policy "
+                              "(edac eval, export and render read it): a new run with --run_dir elsewhere keeps it, "
+                              "where --overwrite would remove it");
       throw Error(run_dir + ": no checkpoint to resume from (start a new run with --overwrite)");
-    resume_note = load_checkpoint(checkpoints.back().second, *learner, s, c, data);
+    }
+    try {
+      resume_note = load_checkpoint(checkpoints.back().second, *learner, s, c, data);
+    } catch (const FewerEpochsThanDone&) {
+      throw;
+    } catch (const Error& e) {
+      if (checkpoints.size() < 2) throw;
+      // The newest is damaged (a disk error, a copy cut short): say how to go on from the one before.
+      throw Error(std::string(e.what()) + "\nan older checkpoint is there: move " + checkpoints.back().second +
+                  " aside to resume from " + checkpoints[checkpoints.size() - 2].second);
+    }
   }
   const long long total_updates = static_cast<long long>(c.num_epochs) * c.num_updates_on_epoch;
   if (resuming && learner->step() > total_updates)
@@ -149,6 +167,10 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   std::optional<RunFiles> files;
   auto open_files = [&]() -> RunFiles& {
     if (!files) {
+      if (!resuming) {
+        io::write_file_atomically((dir / "config.yaml").string(), to_yaml(c));
+        if (replace_old_run) replace_old_run();
+      }
       if (resuming && rewrite_config) io::write_file_atomically((dir / "config.yaml").string(), to_yaml(c));
       files.emplace(dir, resuming, s);
     }
@@ -211,7 +233,9 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
       try {
         m = learner->update(b);
       } catch (const NonFiniteError& e) {
-        // The parameters are as before this update; the run directory says what happened.
+        // The parameters are as before this update; the run directory says what happened (its
+        // files, a new run's config included, as of the newest checkpoint).
+        open_files();
         write_summary(run_dir, c, s, learner->step(), "failed", data.path);
         const std::string newest = newest_checkpoint(run_dir);
         throw Error(std::string(e.what()) + "; the run stopped (summary.json: failed)" +
@@ -369,6 +393,10 @@ TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& h
   TrainConfig c = config;
   validate(c);
   resolve_defaults(c);
+  // Stored absolute in config.yaml, so that a resume from another working directory (a Slurm
+  // requeue, a later session) finds the same file.
+  for (std::string* path : {&c.dataset, &c.data_dir})
+    if (!path->empty() && fs::path(*path).is_relative()) *path = fs::absolute(*path).lexically_normal().string();
   // Everything that can fail on the input fails here, before the run directory is touched.
   check_memory(c, env::env_spec(c.env_name));
   PreparedData data = prepare_data(c, env::env_spec(c.env_name));
@@ -385,18 +413,17 @@ TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& h
   fs::create_directories(run_dir, ec);
   if (ec) throw Error("cannot create run directory '" + run_dir + "': " + ec.message());
   const io::RunDirectoryLock lock(run_dir);  // before --overwrite removes anything a running run writes
-  if (existed) {
-    // Only what a run writes is removed: anything else in the folder stays.
-    for (const char* name : {"config.yaml", "metrics.jsonl", "metrics.csv", "timing.jsonl", kEventsFile, "summary.json"})
-      fs::remove(fs::path(run_dir) / name, ec);
-    const fs::path checkpoints = fs::path(run_dir) / "checkpoints";
-    for (const auto& [step, file] : step_checkpoints(run_dir)) fs::remove(file, ec);
-    fs::remove(checkpoints / "best.safetensors", ec);
-    io::remove_temporary_files(checkpoints.string());
-    if (fs::is_directory(checkpoints, ec) && fs::is_empty(checkpoints, ec)) fs::remove(checkpoints, ec);
-  }
-  io::write_file_atomically((fs::path(run_dir) / "config.yaml").string(), to_yaml(c));
-  return run_loop(c, std::move(data), run_dir, false, false, hooks);
+  // Only what a run writes is removed (config.yaml is replaced just before): anything else in
+  // the folder stays.
+  const auto replace_old_run = [run_dir] {
+    std::error_code ignored;
+    for (const char* name : {"metrics.jsonl", "metrics.csv", "timing.jsonl", kEventsFile, "summary.json"})
+      fs::remove(fs::path(run_dir) / name, ignored);
+    for (const auto& [step, file] : step_checkpoints(run_dir)) fs::remove(file, ignored);
+    fs::remove(fs::path(run_dir) / "checkpoints" / "best.safetensors", ignored);
+    io::remove_temporary_files((fs::path(run_dir) / "checkpoints").string());
+  };
+  return run_loop(c, std::move(data), run_dir, false, false, hooks, existed ? std::function<void()>(replace_old_run) : nullptr);
 }
 
 TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::string, std::string>>& overrides,
