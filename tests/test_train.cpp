@@ -155,6 +155,13 @@ TEST(TrainConfig, CorlFilesTrainTheAlgorithmTheirNameSays) {
   train::resolve_new_run({"", "", {{"reward_scale", "2"}}}, [&](const std::string& n) { resolved_notes.push_back(n); });
   ASSERT_EQ(resolved_notes.size(), 1u);
   EXPECT_NE(resolved_notes[0].find("not used"), std::string::npos) << resolved_notes[0];
+
+  // A learner key the chosen learner does not read: a note naming it, where it was set.
+  resolved_notes.clear();
+  train::resolve_new_run({"", "", {{"algorithm", "cql"}, {"num_critics", "10"}}},
+                         [&](const std::string& n) { resolved_notes.push_back(n); });
+  ASSERT_EQ(resolved_notes.size(), 1u);
+  EXPECT_EQ(resolved_notes[0], "--num_critics: 'num_critics' accepted and not used (cql does not read it)");
 }
 
 TEST(TrainConfig, OneKeyUnderTwoSpellingsInAFileIsRefused) {

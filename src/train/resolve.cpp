@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 
+#include "algo/registry.h"
 #include "core/error.h"
 
 namespace edac::train {
@@ -16,6 +17,18 @@ ResolvedConfig resolve_new_run(const ConfigSources& sources, const std::function
   for (const auto& [key, value] : sources.overrides)
     apply_override(r.config, key, value, r.notes, &r.origins, &steps);
   resolve_step_counts(r.config, steps, &r.origins);
+  // A learner key the chosen learner does not read (num_critics for cql): set, but with no effect.
+  // Presets are left out: they carry CORL's files' keys as they are (BC's discount and tau).
+  const auto learners = algo::learner_names();
+  if (std::find(learners.begin(), learners.end(), r.config.algorithm) != learners.end()) {
+    const std::vector<std::string>& read = algo::find_learner(r.config.algorithm).keys;
+    for (const auto& key : algo::learner_keys())
+      if (const auto o = r.origins.find(key.name);
+          o != r.origins.end() && o->second.rfind("preset ", 0) != 0 &&
+          std::find(read.begin(), read.end(), key.name) == read.end())
+        r.notes.push_back(o->second + ": '" + key.name + "' accepted and not used (" + r.config.algorithm +
+                          " does not read it)");
+  }
   if (!r.config.normalize_reward && (r.config.reward_scale != 1.0 || r.config.reward_bias != 0.0))
     r.notes.push_back("reward_scale and reward_bias accepted and not used: as in CORL, they are part of normalize_reward, "
                       "which is off");
