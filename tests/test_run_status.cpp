@@ -144,5 +144,35 @@ TEST(RunStatus, DamagedFilesMakeTheRunUnreadableWithTheReason) {
   }
 }
 
+TEST(RunStatus, JsonlRowsAreReadAgainOnlyWhereTheFileChanged) {
+  const RunDir run("rows");
+  const std::string path = run.dir + "/m.jsonl";
+  auto values = [&] {
+    std::vector<int> out;
+    for (const auto& row : *train::read_complete_jsonl_rows(path)) out.push_back(row.at("v").get<int>());
+    return out;
+  };
+  EXPECT_TRUE(values().empty());  // no file yet
+  run.write("m.jsonl", "{\"v\":1}\n{\"v\":2}\n");
+  EXPECT_EQ(values(), (std::vector<int>{1, 2}));
+  const auto kept = train::read_complete_jsonl_rows(path);
+  EXPECT_EQ(train::read_complete_jsonl_rows(path), kept);  // unchanged: the same rows, not parsed again
+  run.write("m.jsonl", "{\"v\":3", true);                  // a line being written
+  EXPECT_EQ(values(), (std::vector<int>{1, 2}));
+  run.write("m.jsonl", "}\n{\"v\":4}\n", true);           // ... and finished, with one more
+  EXPECT_EQ(values(), (std::vector<int>{1, 2, 3, 4}));
+  // Rewritten in place, longer, with other rows (not a resume's same rows): read whole again.
+  run.write("m.jsonl", "{\"v\":7}\n{\"v\":8}\n{\"v\":9}\n{\"v\":10}\n{\"v\":11}\n");
+  EXPECT_EQ(values(), (std::vector<int>{7, 8, 9, 10, 11}));
+  // Cut back (a resume to its checkpoint), then replaced by another file.
+  fs::resize_file(path, 16);
+  EXPECT_EQ(values(), (std::vector<int>{7, 8}));
+  fs::remove(path);
+  run.write("m.jsonl", "{\"v\":5}\n");
+  EXPECT_EQ(values(), (std::vector<int>{5}));
+  fs::remove(path);
+  EXPECT_TRUE(values().empty());
+}
+
 }  // namespace
 }  // namespace edac

@@ -15,7 +15,7 @@ namespace edac::dashboard {
 
 namespace {
 
-std::vector<nlohmann::json> metric_rows(const IndexedRun& run) {
+std::shared_ptr<const std::vector<nlohmann::json>> metric_rows(const IndexedRun& run) {
   return train::read_complete_jsonl_rows((std::filesystem::path(run.dir) / "metrics.jsonl").string());
 }
 
@@ -23,7 +23,7 @@ std::vector<nlohmann::json> metric_rows(const IndexedRun& run) {
 // updates (what edac train writes; anything else is not a point of a learning curve).
 std::vector<std::pair<long long, double>> series(const IndexedRun& run, const std::string& metric) {
   std::vector<std::pair<long long, double>> points;
-  for (const nlohmann::json& row : metric_rows(run)) {
+  for (const nlohmann::json& row : *metric_rows(run)) {
     const auto u = row.find("updates");
     const auto v = row.find(metric);
     if (u == row.end() || v == row.end() || !u->is_number() || !v->is_number()) continue;
@@ -90,7 +90,7 @@ nlohmann::json published_references(const std::string& task, const std::set<std:
 
 std::vector<std::string> metric_names(const IndexedRun& run) {
   std::set<std::string> names;
-  for (const nlohmann::json& row : metric_rows(run))
+  for (const nlohmann::json& row : *metric_rows(run))
     for (const auto& [key, value] : row.items())
       if (value.is_number() && key != "epoch" && key != "updates") names.insert(key);
   return {names.begin(), names.end()};

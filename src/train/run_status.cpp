@@ -5,6 +5,10 @@
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
+#include <algorithm>
+#include <mutex>
+#include <memory>
+#include <map>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -56,24 +60,88 @@ int run_lock_holder(const std::string& dir) {
   return 0;
 }
 
-std::vector<nlohmann::json> read_complete_jsonl_rows(const std::string& path) {
-  std::vector<nlohmann::json> rows;
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const std::string text = buffer.str();
+namespace {
+
+// What was read of one file: which file (device and inode), how many bytes, the last bytes of
+// that prefix (to see that it is still the same text), and the rows of its complete lines.
+struct ReadRows {
+  dev_t device = 0;
+  ino_t inode = 0;
+  std::size_t bytes = 0;  // up to and including the last complete line's newline
+  std::string tail;       // the last bytes of that prefix
+  std::shared_ptr<const std::vector<nlohmann::json>> rows;
+};
+constexpr std::size_t kTailBytes = 256;
+std::mutex read_rows_lock;
+std::map<std::string, ReadRows> read_rows;
+
+// The rows of the complete lines of `text`, appended to `rows`; the bytes those lines take.
+std::size_t parse_complete_lines(const std::string& text, std::vector<nlohmann::json>& rows) {
   std::size_t start = 0;
   for (std::size_t end; (end = text.find('\n', start)) != std::string::npos; start = end + 1) {
     nlohmann::json row = nlohmann::json::parse(text.begin() + static_cast<long>(start),
                                                text.begin() + static_cast<long>(end), nullptr, false);
     if (row.is_object()) rows.push_back(std::move(row));
   }
-  return rows;
+  return start;
+}
+
+}  // namespace
+
+std::shared_ptr<const std::vector<nlohmann::json>> read_complete_jsonl_rows(const std::string& path) {
+  static const auto none = std::make_shared<const std::vector<nlohmann::json>>();
+  std::ifstream in(path, std::ios::binary);
+  struct stat st {};
+  if (!in || ::stat(path.c_str(), &st) != 0) {
+    std::lock_guard<std::mutex> hold(read_rows_lock);
+    read_rows.erase(path);
+    return none;
+  }
+  ReadRows known;
+  {
+    std::lock_guard<std::mutex> hold(read_rows_lock);
+    if (const auto it = read_rows.find(path); it != read_rows.end()) known = it->second;
+  }
+  const auto size = static_cast<std::size_t>(st.st_size);
+  // The same file, no shorter, with the same text at the end of what was read: only the rest
+  // is new. (A resumed run cuts its files back and writes the same rows again.)
+  bool extend = known.rows && known.device == st.st_dev && known.inode == st.st_ino && size >= known.bytes;
+  if (extend && !known.tail.empty()) {
+    std::string tail(known.tail.size(), '\0');
+    in.seekg(static_cast<std::streamoff>(known.bytes - known.tail.size()));
+    extend = static_cast<bool>(in.read(tail.data(), static_cast<std::streamsize>(tail.size()))) && tail == known.tail;
+  }
+  if (extend && size == known.bytes) return known.rows;
+  const std::size_t from = extend ? known.bytes : 0;
+  in.clear();
+  in.seekg(static_cast<std::streamoff>(from));
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  std::vector<nlohmann::json> added;
+  const std::size_t consumed = parse_complete_lines(text, added);
+  if (extend && consumed == 0) return known.rows;  // only a line being written: nothing new yet
+  ReadRows now;
+  now.device = st.st_dev;
+  now.inode = st.st_ino;
+  auto rows = std::make_shared<std::vector<nlohmann::json>>();
+  if (extend) *rows = *known.rows;
+  rows->insert(rows->end(), std::make_move_iterator(added.begin()), std::make_move_iterator(added.end()));
+  now.bytes = from + consumed;
+  // The last bytes of everything read so far.
+  const std::string joined = (extend ? known.tail : std::string()) + text.substr(0, now.bytes - from);
+  now.tail = joined.substr(joined.size() - std::min(joined.size(), kTailBytes));
+  now.rows = rows;
+  std::lock_guard<std::mutex> hold(read_rows_lock);
+  read_rows[path] = now;
+  return now.rows;
 }
 
 namespace {
 
-std::vector<nlohmann::json> complete_rows(const fs::path& path) { return read_complete_jsonl_rows(path.string()); }
+std::shared_ptr<const std::vector<nlohmann::json>> complete_rows(const fs::path& path) {
+  return read_complete_jsonl_rows(path.string());
+}
 
 double number_at(const nlohmann::json& j, const char* key) {
   const auto it = j.find(key);
@@ -91,7 +159,7 @@ void read_config(const fs::path& dir, RunStatus& s) {
 }
 
 void read_progress(const fs::path& dir, RunStatus& s) {
-  for (const nlohmann::json& row : complete_rows(dir / "metrics.jsonl")) {
+  for (const nlohmann::json& row : *complete_rows(dir / "metrics.jsonl")) {
     s.epochs_done = static_cast<int>(number_at(row, "epoch"));
     s.updates_done = static_cast<long long>(number_at(row, "updates"));
     const double score = number_at(row, "normalized_score");
@@ -106,9 +174,9 @@ void read_progress(const fs::path& dir, RunStatus& s) {
     }
   }
   const auto timing = complete_rows(dir / "timing.jsonl");
-  if (!timing.empty()) {
-    s.updates_per_s = number_at(timing.back(), "updates_per_s");
-    s.wall_s = number_at(timing.back(), "wall_s");
+  if (!timing->empty()) {
+    s.updates_per_s = number_at(timing->back(), "updates_per_s");
+    s.wall_s = number_at(timing->back(), "wall_s");
   }
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 #include <cmath>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -55,7 +56,11 @@ RunStatus read_run_status(const std::string& dir);
 // Each complete line of a JSONL file (metrics.jsonl, timing.jsonl) that is a JSON object, in
 // order: a last line without its newline (being written now) and a line that does not parse
 // are skipped. A missing file has no rows. The dashboard's curves read metrics this way.
-std::vector<nlohmann::json> read_complete_jsonl_rows(const std::string& path);
+// The rows are kept between calls and only what was appended since is parsed, since the
+// dashboard reads every run's files on each poll (a 144-run sweep of 3M updates holds about
+// 170 MB of them); a file replaced (another inode), shortened or changed before its end is
+// read again whole. Safe to call from several threads.
+std::shared_ptr<const std::vector<nlohmann::json>> read_complete_jsonl_rows(const std::string& path);
 
 // The pid holding `dir`'s run lock (io/run_lock.h), or 0: read from /proc/locks, so that asking
 // cannot collide with a run that is taking the lock at that moment.
