@@ -112,6 +112,7 @@ target_link_libraries(edac_policy PRIVATE
 add_library(edac_engine STATIC
   src/core/thread_pool.cpp
   src/core/data_file.cpp
+  src/core/memory_limit.cpp
   src/nn/critic_ensemble.cpp
   src/nn/adam.cpp
   src/algo/reduction.cpp

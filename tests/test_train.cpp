@@ -12,6 +12,7 @@
 #include "algo/bc.h"
 #include "algo/cql.h"
 #include "core/error.h"
+#include "core/memory_limit.h"
 #include "core/thread_pool.h"
 #include "helpers.h"
 #include "nn/actor.h"
@@ -460,6 +461,33 @@ TEST(OrthogonalInit, WeightsAreGainScaledSemiOrthogonalAndBiasesZero) {
       const double* bias = critics.member(m) + s.bias_offset[l];
       for (int j = 0; j < out; ++j) EXPECT_EQ(bias[j], 0.0);
     }
+}
+
+TEST(MemoryLimit, TheLowestCgroupLimitOfEitherVersionOrOfAnAncestorCounts) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(::testing::TempDir()) / "edac_cgroups";
+  fs::remove_all(root);
+  auto limit = [&](const fs::path& dir, const char* file, const std::string& value) {
+    fs::create_directories(root / dir);
+    std::ofstream(root / dir / file) << value << "\n";
+  };
+  const double gib = 1024.0 * 1024.0 * 1024.0, physical = 64 * gib;
+  // cgroup v1 (this development machine's kind): a Slurm job's limit above its step's.
+  limit("memory", "memory.limit_in_bytes", "9223372036854771712");  // the root: no limit
+  limit("memory/slurm/job_7", "memory.limit_in_bytes", std::to_string(8 * gib));
+  limit("memory/slurm/job_7/step_0", "memory.limit_in_bytes", "9223372036854771712");
+  EXPECT_EQ(cgroup_limited_bytes(physical, "5:cpu:/\n4:memory,hugetlb:/slurm/job_7/step_0\n", root.string()), 8 * gib);
+  // A cgroup namespace: the path is not under the mount, which is the process's own cgroup.
+  limit("memory", "memory.limit_in_bytes", std::to_string(3 * gib));
+  EXPECT_EQ(cgroup_limited_bytes(physical, "4:memory:/elsewhere/abc\n", root.string()), 3 * gib);
+  fs::remove_all(root);
+  // cgroup v2: memory.max of the cgroup or an ancestor; "max" is no limit.
+  std::ofstream((fs::create_directories(root), root / "cgroup.controllers")) << "memory\n";
+  limit("user.slice", "memory.max", std::to_string(2 * gib));
+  limit("user.slice/session", "memory.max", "max");
+  EXPECT_EQ(cgroup_limited_bytes(physical, "0::/user.slice/session\n", root.string()), 2 * gib);
+  EXPECT_EQ(cgroup_limited_bytes(physical, "0::/\n", root.string()), physical);
+  fs::remove_all(root);
 }
 
 TEST(TensorBoard, Crc32cMatchesTheCastagnoliCheckValue) {

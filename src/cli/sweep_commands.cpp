@@ -13,6 +13,7 @@
 #include "cli/command.h"
 #include "cli/stop_signals.h"
 #include "core/error.h"
+#include "core/memory_limit.h"
 #include "core/thread_pool.h"
 #include "io/run_lock.h"
 #include "sweep/local.h"
@@ -48,8 +49,7 @@ void check_local_resources(const sweep::Resources& r) {
   if (r.cpus_per_run > cores)
     throw Error("resources.cpus_per_run = " + std::to_string(r.cpus_per_run) + " is more than this machine's " +
                 std::to_string(cores) + " cores");
-  const double machine_mb =
-      static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+  const double machine_mb = usable_memory_bytes() / (1024.0 * 1024.0);
   if (static_cast<double>(r.mem_mb) > machine_mb)
     throw Error("resources.mem = " + r.mem_text + " is more than this machine's " +
                 std::to_string(static_cast<long long>(machine_mb)) + " MiB");
@@ -58,8 +58,7 @@ void check_local_resources(const sweep::Resources& r) {
 // Each run's estimated memory against what it may use: resources.mem when given, and this
 // machine's memory for the local backend (edac train checks the same when a run starts).
 void check_run_memory(const sweep::SweepSpec& spec, bool local) {
-  const double machine =
-      static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  const double machine = usable_memory_bytes();
   const double requested = static_cast<double>(spec.resources.mem_mb) * 1024.0 * 1024.0;
   auto gib = [](double bytes) {
     char text[64];

@@ -17,6 +17,7 @@
 
 #include "algo/registry.h"
 #include "core/error.h"
+#include "core/memory_limit.h"
 #include "core/text.h"
 #include "core/thread_pool.h"
 #include "data/d4rl.h"
@@ -42,15 +43,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Physical memory, or the cgroup's limit when lower (a container, a cluster job).
-double available_memory_bytes() {
-  double bytes = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
-  std::ifstream limit("/sys/fs/cgroup/memory.max");
-  double cgroup = 0;
-  if (limit >> cgroup && cgroup > 0) bytes = std::min(bytes, cgroup);  // "max" (no limit) does not parse
-  return bytes;
-}
-
 std::string format_gib(double bytes) {
   char text[64];
   std::snprintf(text, sizeof text, "%.1f GiB", bytes / (1024.0 * 1024.0 * 1024.0));
@@ -65,7 +57,7 @@ algo::LearnerContext learner_context(const TrainConfig& c, const env::EnvSpec& s
 // rather than failing in an allocation (or being killed by the kernel) later.
 void check_memory(const TrainConfig& c, const env::EnvSpec& spec) {
   const double needed = algo::find_learner(c.algorithm).estimated_bytes(c, learner_context(c, spec));
-  const double available = available_memory_bytes();
+  const double available = usable_memory_bytes();
   if (needed > available)
     throw Error("config: " + c.algorithm + " with num_critics " + std::to_string(c.num_critics) + ", hidden_dim " +
                 std::to_string(c.hidden_dim) + " and batch_size " + std::to_string(c.batch_size) + " needs about " +
