@@ -43,7 +43,7 @@ bool whole_records(const fs::path& file, long long bytes) {
 
 // The run's appended files must hold at least what the checkpoint says they did, up to a row
 // boundary and with one row per epoch, or resuming would cut history or pad the files.
-void check_run_files(const std::string& path, const RunState& s) {
+void check_run_files(const std::string& path, const RunProgress& s) {
   const fs::path run_dir = fs::path(path).parent_path().parent_path();
   struct Appended {
     const char* name;
@@ -72,7 +72,7 @@ void check_run_files(const std::string& path, const RunState& s) {
 }
 
 // Fields that must agree with each other and with the config before anything is resumed.
-void check_run_state(const std::string& path, const RunState& s, const TrainConfig& c, long long updates) {
+void check_run_state(const std::string& path, const RunProgress& s, const TrainConfig& c, long long updates) {
   auto fail = [&](const std::string& what) { throw Error(path + ": " + what + " (the checkpoint was altered?)"); };
   if (s.epoch > c.num_epochs)
     throw FewerEpochsThanDone(path + ": this run has done " + std::to_string(s.epoch) + " epochs; num_epochs must be at least that (" +
@@ -97,7 +97,7 @@ nn::TanhGaussianActor<float> evaluation_actor(const algo::Learner& learner, cons
   return nn::fold_input_normalization(learner.actor(), data.obs_mean.data(), data.obs_std.data());
 }
 
-void save_checkpoint(const std::string& path, algo::Learner& learner, const RunState& s, const TrainConfig& c,
+void save_checkpoint(const std::string& path, algo::Learner& learner, const RunProgress& s, const TrainConfig& c,
                      const PreparedData& data) {
   std::map<std::string, std::string> meta;
   meta["env"] = env::resolve_env_name(c.env_name);
@@ -109,7 +109,7 @@ void save_checkpoint(const std::string& path, algo::Learner& learner, const RunS
   f.metadata["config_fingerprint"] = config_fingerprint(c);
   f.metadata["dataset_fingerprint"] = data.fingerprint;
   f.metadata["dataset"] = data.path;
-  RunState copy = s;
+  RunProgress copy = s;
   long long updates = learner.step();
   io::save_fields(f, "run", [&](StateVisitor& v) {
     copy.visit(v);
@@ -143,7 +143,7 @@ std::string check_checkpoint_config(const io::CheckedStateFile& f, const std::st
 
 // Reads and checks a checkpoint: format, checksum, fingerprints. Fills the learner and state.
 // Returns a note for the user, or empty.
-std::string load_checkpoint(const std::string& path, algo::Learner& learner, RunState& s, const TrainConfig& c,
+std::string load_checkpoint(const std::string& path, algo::Learner& learner, RunProgress& s, const TrainConfig& c,
                             const PreparedData& data) {
   io::CheckedStateFile f(path, kCheckpointFormat, "checkpoint");
   std::string note = check_checkpoint_config(f, path, c);
@@ -185,7 +185,7 @@ std::vector<std::pair<long long, std::string>> step_checkpoints(const std::strin
   return out;
 }
 
-void RunState::visit(StateVisitor& v) {
+void RunProgress::visit(StateVisitor& v) {
   visit_integer(v, "epoch", epoch);
   visit_integer(v, "update_in_epoch", update_in_epoch);
   // The per-epoch sums as [[name, bits], ...], the names in the learner's order.

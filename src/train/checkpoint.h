@@ -22,7 +22,7 @@ namespace edac::train {
 constexpr const char* kEventsFile = "events.out.tfevents.edac";
 
 // Where a run is, beyond the learner's own state.
-struct RunState {
+struct RunProgress {
   int epoch = 0;             // completed epochs
   int update_in_epoch = 0;   // updates done in the current epoch
   std::vector<std::string> metric_names;
@@ -41,7 +41,7 @@ struct RunState {
 // The actor as evaluated and exported: with the dataset's observation normalisation folded in.
 nn::TanhGaussianActor<float> evaluation_actor(const algo::Learner& learner, const PreparedData& data);
 
-void save_checkpoint(const std::string& path, algo::Learner& learner, const RunState& state, const TrainConfig& config,
+void save_checkpoint(const std::string& path, algo::Learner& learner, const RunProgress& state, const TrainConfig& config,
                      const PreparedData& data);
 // A resume asking for fewer epochs than the checkpoint has done: not damage, so no older
 // checkpoint is offered instead.
@@ -52,7 +52,7 @@ struct FewerEpochsThanDone : Error {
 // Reads and checks a checkpoint (format, checksum, config and dataset fingerprints), then
 // fills the learner and the state. Returns a note for the user, or empty. Throws
 // FewerEpochsThanDone when config.num_epochs is below the epochs it has done.
-std::string load_checkpoint(const std::string& path, algo::Learner& learner, RunState& state,
+std::string load_checkpoint(const std::string& path, algo::Learner& learner, RunProgress& state,
                             const TrainConfig& config, const PreparedData& data);
 
 // The step checkpoints of a run directory, oldest first, by update count.

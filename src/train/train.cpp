@@ -65,7 +65,7 @@ void check_memory(const TrainConfig& c, const env::EnvSpec& spec) {
                 " (lower num_critics, hidden_dim or batch_size)");
 }
 
-void write_summary(const std::string& run_dir, const TrainConfig& c, const RunState& s, long long updates,
+void write_summary(const std::string& run_dir, const TrainConfig& c, const RunProgress& s, long long updates,
                    const std::string& status, const std::string& dataset) {
   nlohmann::json j{{"status", status},
                    {"algorithm", c.algorithm},
@@ -99,7 +99,7 @@ std::string counted(long long n, const std::string& noun) {
 
 // The files a run appends to, each cut back to the checkpoint's length when resuming.
 struct RunFiles {
-  RunFiles(const fs::path& dir, bool resuming, const RunState& s)
+  RunFiles(const fs::path& dir, bool resuming, const RunProgress& s)
       : metrics_jsonl((dir / "metrics.jsonl").string(), resuming ? s.metrics_jsonl_bytes : 0),
         metrics_csv((dir / "metrics.csv").string(), resuming ? s.metrics_csv_bytes : 0),
         timing((dir / "timing.jsonl").string(), resuming ? s.timing_bytes : 0),
@@ -122,7 +122,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   const std::int64_t transitions = data.transitions.size;
   data::ReplayBuffer buffer(std::move(data.transitions));  // the only copy from here on
 
-  RunState s;
+  RunProgress s;
   s.sampling_rng = Rng(static_cast<std::uint64_t>(c.train_seed), "sampling");
   const fs::path dir(run_dir);
   fs::create_directories(dir / "checkpoints");
