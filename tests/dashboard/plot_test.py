@@ -8,6 +8,7 @@ by name with any existing figure left as it was.
 import json
 import os
 import re
+import shutil
 import struct
 import subprocess
 import sys
@@ -118,6 +119,15 @@ def main():
     height = float(ET.parse(close_svg).getroot().get("height"))
     check(r.returncode == 0 and len(ys) == 3 and all(b - a >= font for a, b in zip(ys, ys[1:])) and ys[-1] <= height - 6,
           f"labels at the bottom: {labels} in a figure {height} px high")
+
+    # A run logged at more points than are dotted (400 epochs): its line, and no dot per point.
+    dense = os.path.join(work, "dense")
+    shutil.copytree(os.path.join(sweep, "n10-seed0"), os.path.join(dense, "long"))
+    with open(os.path.join(dense, "long", "metrics.jsonl"), "w") as f:
+        f.writelines(fixture.metrics_line(e, float(e)) for e in range(1, 401))
+    r = plot(edac, dense, "--out", out)
+    lines, dots, _ = lines_and_dots(out)
+    check(r.returncode == 0 and lines == 1 and dots == 0, f"a dense run: {lines} lines, {dots} dots (want 1, 0) {r.stderr}")
 
     png = os.path.join(work, "curves.png")
     r = plot(edac, runs, "--out", png)

@@ -1,5 +1,5 @@
 // The learning-curve figure: one line per group (its mean over the group's runs at each update,
-// a dot at each point) inside a band of ± one standard deviation, each line labelled at its end.
+// a dot at each point, or for a dense group a tip at the pointer) inside a band of ± one standard deviation, each line labelled at its end.
 // The same code draws the dashboard's curves in the page and `edac plot`'s files in Node.
 //
 // Input, the curve data of docs/dashboard.md:
@@ -8,11 +8,19 @@
 //                                      with its label; labels closer than their height are stacked)
 import * as Plot from "@observablehq/plot";
 
+// A group with more points than this gets no dot per point (3000 epochs × 20 runs would be
+// 60 000 elements, rebuilt on every poll): its values show in a tip at the pointer instead.
+export const MAX_DOTTED_POINTS = 300;
+
 export function curveFigure(data, {document, width = 760, height = 420} = {}) {
   const rows = [];
   for (const group of data.groups)
     for (const p of group.points)
       rows.push({group: group.name, update: p.update, mean: p.mean, lo: p.mean - p.std, hi: p.mean + p.std, n: p.n});
+  const dense = new Set(data.groups.filter((g) => g.points.length > MAX_DOTTED_POINTS).map((g) => g.name));
+  const dotted = rows.filter((r) => !dense.has(r.group));
+  const tipped = rows.filter((r) => dense.has(r.group));
+  const describe = (d) => `${d.group}\nupdate ${d.update}\n${d.mean.toFixed(3)} ± ${(d.hi - d.mean).toFixed(3)} (n = ${d.n})`;
   const names = data.groups.map((g) => g.name);
   const references = data.references ?? [];
   // Room on the right for the end labels, up to a limit (long run paths are cut by the edge).
@@ -31,7 +39,8 @@ export function curveFigure(data, {document, width = 760, height = 420} = {}) {
     marks: [
       Plot.areaY(rows, {x: "update", y1: "lo", y2: "hi", z: "group", fill: "group", fillOpacity: 0.18}),
       Plot.lineY(rows, {x: "update", y: "mean", z: "group", stroke: "group", strokeWidth: 1.6}),
-      Plot.dot(rows, {x: "update", y: "mean", fill: "group", r: 2.2, title: (d) => `${d.group}\nupdate ${d.update}\n${d.mean.toFixed(3)} ± ${(d.hi - d.mean).toFixed(3)} (n = ${d.n})`}),
+      Plot.dot(dotted, {x: "update", y: "mean", fill: "group", r: 2.2, title: describe}),
+      ...(tipped.length > 0 ? [Plot.tip(tipped, Plot.pointer({x: "update", y: "mean", title: describe}))] : []),
       Plot.text(rows, Plot.selectLast({x: "update", y: "mean", z: "group", text: "group", fill: "group", dx: 5, textAnchor: "start"})),
       Plot.ruleY(references, {y: "value", stroke: "#555", strokeDasharray: "5,4", render: labelled("reference")}),
       Plot.text(references, {y: "value", text: "label", frameAnchor: "left", dy: -6, dx: 4, fill: "#555", textAnchor: "start",
