@@ -109,9 +109,10 @@ struct RunFiles {
 };
 
 // The loop shared by new and resumed runs.
-// `replace_old_run` (a new run with --overwrite) removes the old run's results: called only once
-// the first update has run, so that a learner that cannot be built or run (bf16 on a CPU
-// without it, a failing first update) leaves the old results as they were.
+// `replace_old_run` (a new run with --overwrite) removes the old run's results: called only when
+// the new run first writes its files (its first epoch's end, or a stop), so that a learner that
+// cannot be built (bf16 on a CPU without it) or fails before then leaves the old results as
+// they were.
 TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string& run_dir, bool resuming,
                      bool rewrite_config, const TrainHooks& hooks, const std::function<void()>& replace_old_run = {}) {
   const env::EnvSpec spec = env::env_spec(c.env_name);
@@ -144,9 +145,9 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
       throw;
     } catch (const Error& e) {
       if (checkpoints.size() < 2) throw;
-      // The newest is damaged (a disk error, a copy cut short): say how to go on from the one before.
-      throw Error(std::string(e.what()) + "\nan older checkpoint is there: move " + checkpoints.back().second +
-                  " aside to resume from " + checkpoints[checkpoints.size() - 2].second);
+      // The newest may be damaged (a disk error, a copy cut short): say how to go on from the one before.
+      throw Error(std::string(e.what()) + "\nif that file is damaged, an older checkpoint is there: move " +
+                  checkpoints.back().second + " aside to resume from " + checkpoints[checkpoints.size() - 2].second);
     }
   }
   const long long total_updates = static_cast<long long>(c.num_epochs) * c.num_updates_on_epoch;
@@ -226,7 +227,11 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
         m = learner->update(b);
       } catch (const NonFiniteError& e) {
         // The parameters are as before this update; the run directory says what happened (its
-        // files, a new run's config included, as of the newest checkpoint).
+        // files, a new run's config included, as of the newest checkpoint) — unless this new run
+        // was to replace one and has written nothing yet: that one is left as it was.
+        if (!resuming && replace_old_run && !files)
+          throw Error(std::string(e.what()) + "; the run stopped before its first epoch ended, and " + run_dir +
+                      " is left as it was");
         open_files();
         write_summary(run_dir, c, s, learner->step(), "failed", data.path);
         const std::string newest = newest_checkpoint(run_dir);
