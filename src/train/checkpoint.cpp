@@ -51,9 +51,9 @@ void check_run_files(const std::string& path, const RunProgress& s) {
     long long rows;  // the rows that many bytes must hold; -1: not row-based
   };
   const long long csv_rows = s.epoch == 0 ? 0 : s.epoch + 1;  // with its header
-  for (const Appended& f : {Appended{"metrics.jsonl", s.metrics_jsonl_bytes, s.epoch},
-                            Appended{"metrics.csv", s.metrics_csv_bytes, csv_rows},
-                            Appended{"timing.jsonl", s.timing_bytes, s.epoch},
+  for (const Appended& f : {Appended{kMetricsJsonlFile, s.metrics_jsonl_bytes, s.epoch},
+                            Appended{kMetricsCsvFile, s.metrics_csv_bytes, csv_rows},
+                            Appended{kTimingFile, s.timing_bytes, s.epoch},
                             Appended{kEventsFile, s.events_bytes, -1}}) {
     const fs::path file = run_dir / f.name;
     std::error_code ec;

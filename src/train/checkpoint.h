@@ -18,8 +18,15 @@
 
 namespace edac::train {
 
-// The TensorBoard events file of a run directory (its length is part of the run's state).
-constexpr const char* kEventsFile = "events.out.tfevents.edac";
+// The files a run writes beside config.yaml and checkpoints/, by name in one place: the four it
+// appends to (each one's length is part of the run's state, and a resume cuts it back to that)
+// and its summary. --overwrite removes exactly these (and the checkpoints).
+constexpr const char* kMetricsJsonlFile = "metrics.jsonl";
+constexpr const char* kMetricsCsvFile = "metrics.csv";
+constexpr const char* kTimingFile = "timing.jsonl";
+constexpr const char* kEventsFile = "events.out.tfevents.edac";  // TensorBoard's
+constexpr const char* kSummaryFile = "summary.json";
+constexpr const char* kRunOutputFiles[] = {kMetricsJsonlFile, kMetricsCsvFile, kTimingFile, kEventsFile, kSummaryFile};
 
 // Where a run is, beyond the learner's own state.
 struct RunProgress {

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "train/checkpoint.h"
 
 namespace edac::train {
 namespace fs = std::filesystem;
@@ -159,7 +160,7 @@ void read_config(const fs::path& dir, RunStatus& s) {
 }
 
 void read_progress(const fs::path& dir, RunStatus& s) {
-  for (const nlohmann::json& row : *complete_rows(dir / "metrics.jsonl")) {
+  for (const nlohmann::json& row : *complete_rows(dir / kMetricsJsonlFile)) {
     s.epochs_done = static_cast<int>(number_at(row, "epoch"));
     s.updates_done = static_cast<long long>(number_at(row, "updates"));
     const double score = number_at(row, "normalized_score");
@@ -173,7 +174,7 @@ void read_progress(const fs::path& dir, RunStatus& s) {
       }
     }
   }
-  const auto timing = complete_rows(dir / "timing.jsonl");
+  const auto timing = complete_rows(dir / kTimingFile);
   if (!timing->empty()) {
     s.updates_per_s = number_at(timing->back(), "updates_per_s");
     s.wall_s = number_at(timing->back(), "wall_s");
@@ -184,7 +185,7 @@ void read_progress(const fs::path& dir, RunStatus& s) {
 // a run killed (SIGKILL, an OOM kill, a lost node) left "running", the status of an earlier
 // stop, or none.
 void read_summary(const fs::path& dir, RunStatus& s) {
-  const fs::path path = dir / "summary.json";
+  const fs::path path = dir / kSummaryFile;
   if (!fs::exists(path)) {
     s.state = RunState::interrupted;
     s.reason = "killed: no summary.json";

@@ -81,7 +81,7 @@ void write_summary(const std::string& run_dir, const TrainConfig& c, const RunPr
                      {"return", io::json_number(s.best_return)},
                      {"epoch", s.best_epoch}}},
                    {"wall_s", s.wall_s}};
-  io::write_file_atomically((fs::path(run_dir) / "summary.json").string(), j.dump(2) + "\n");
+  io::write_file_atomically((fs::path(run_dir) / kSummaryFile).string(), j.dump(2) + "\n");
 }
 
 std::string default_run_dir(const TrainConfig& c) {
@@ -100,9 +100,9 @@ std::string counted(long long n, const std::string& noun) {
 // The files a run appends to, each cut back to the checkpoint's length when resuming.
 struct RunFiles {
   RunFiles(const fs::path& dir, bool resuming, const RunProgress& s)
-      : metrics_jsonl((dir / "metrics.jsonl").string(), resuming ? s.metrics_jsonl_bytes : 0),
-        metrics_csv((dir / "metrics.csv").string(), resuming ? s.metrics_csv_bytes : 0),
-        timing((dir / "timing.jsonl").string(), resuming ? s.timing_bytes : 0),
+      : metrics_jsonl((dir / kMetricsJsonlFile).string(), resuming ? s.metrics_jsonl_bytes : 0),
+        metrics_csv((dir / kMetricsCsvFile).string(), resuming ? s.metrics_csv_bytes : 0),
+        timing((dir / kTimingFile).string(), resuming ? s.timing_bytes : 0),
         events((dir / kEventsFile).string(), resuming ? s.events_bytes : 0) {}
   io::AppendFile metrics_jsonl, metrics_csv, timing;
   io::EventWriter events;
@@ -414,7 +414,7 @@ TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& h
   // the folder stays.
   const auto replace_old_run = [run_dir] {
     std::error_code ignored;
-    for (const char* name : {"metrics.jsonl", "metrics.csv", "timing.jsonl", kEventsFile, "summary.json"})
+    for (const char* name : kRunOutputFiles)
       fs::remove(fs::path(run_dir) / name, ignored);
     for (const auto& [step, file] : step_checkpoints(run_dir)) fs::remove(file, ignored);
     fs::remove(fs::path(run_dir) / "checkpoints" / "best.safetensors", ignored);
