@@ -158,7 +158,7 @@ int run_status(const std::string& dir, bool json) {
     return 0;
   }
   std::cout << sweep::status_table(rows);
-  if (const int pool = train::run_lock_holder(m.dir); pool != 0)
+  if (const int pool = io::run_lock_holder(m.dir); pool != 0)
     std::cout << "an edac sweep holds this sweep directory (pid " << pool << "; edac sweep cancel stops it)\n";
   return 0;
 }
@@ -168,7 +168,7 @@ int run_cancel(const std::string& dir) {
   const auto cancelled = sweep::cancel_slurm(m);
   for (const std::string& job : cancelled) std::printf("scancel %s\n", job.c_str());
   // A local pool passes SIGINT on to its runs once; runs of no pool get it directly.
-  if (const int pool = train::run_lock_holder(m.dir); pool != 0) {
+  if (const int pool = io::run_lock_holder(m.dir); pool != 0) {
     if (::kill(pool, SIGINT) != 0) throw Error("cannot signal the sweep's pool (pid " + std::to_string(pool) + ")");
     std::printf("stopping the local pool (pid %d): its runs checkpoint and stop\n", pool);
     return 0;
@@ -176,7 +176,7 @@ int run_cancel(const std::string& dir) {
   int signalled = 0;
   if (cancelled.empty())
     for (const auto& run : m.runs)
-      if (const int pid = train::run_lock_holder(run.run_dir); pid != 0 && ::kill(pid, SIGINT) == 0) {
+      if (const int pid = io::run_lock_holder(run.run_dir); pid != 0 && ::kill(pid, SIGINT) == 0) {
         std::printf("%s: SIGINT to pid %d (it checkpoints and stops)\n", run.id.c_str(), pid);
         ++signalled;
       }

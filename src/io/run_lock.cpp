@@ -2,11 +2,16 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "core/error.h"
@@ -47,6 +52,31 @@ RunDirectoryLock::RunDirectoryLock(const std::string& dir) {
 
 RunDirectoryLock::~RunDirectoryLock() {
   if (fd_ >= 0) ::close(fd_);  // closing releases the flock
+}
+
+int run_lock_holder(const std::string& dir) {
+  struct stat st {};
+  if (::stat((std::filesystem::path(dir) / ".lock").c_str(), &st) != 0) return 0;
+  std::ifstream locks("/proc/locks");
+  std::string line;
+  // "1: FLOCK  ADVISORY  WRITE 5873 fd:01:1234567 0 EOF"; waiters are "1: -> FLOCK ...".
+  while (std::getline(locks, line)) {
+    std::istringstream in(line);
+    std::string number, kind, mode, access, pid, id;
+    if (!(in >> number >> kind) || kind != "FLOCK") continue;
+    if (!(in >> mode >> access >> pid >> id)) continue;
+    unsigned major_no = 0, minor_no = 0;
+    unsigned long long inode = 0;
+    if (std::sscanf(id.c_str(), "%x:%x:%llu", &major_no, &minor_no, &inode) != 3) continue;
+    if (major_no == major(st.st_dev) && minor_no == minor(st.st_dev) && inode == st.st_ino) {
+      try {
+        return std::stoi(pid);
+      } catch (const std::exception&) {
+        return 0;
+      }
+    }
+  }
+  return 0;
 }
 
 }  // namespace edac::io

@@ -21,4 +21,8 @@ class RunDirectoryLock {
   int fd_ = -1;
 };
 
+// The pid holding `dir`'s run lock, or 0: read from /proc/locks, so that asking cannot collide
+// with a run that is taking the lock at that moment.
+int run_lock_holder(const std::string& dir);
+
 }  // namespace edac::io

@@ -1,7 +1,6 @@
 #include "train/run_status.h"
 
 #include <sys/stat.h>
-#include <sys/sysmacros.h>
 #include <yaml-cpp/yaml.h>
 
 #include <filesystem>
@@ -14,6 +13,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "io/run_lock.h"
 #include "train/checkpoint.h"
 
 namespace edac::train {
@@ -36,30 +36,6 @@ double RunStatus::eta_s() const {
   return static_cast<double>(updates_planned - updates_done) / updates_per_s;
 }
 
-int run_lock_holder(const std::string& dir) {
-  struct stat st {};
-  if (::stat((fs::path(dir) / ".lock").c_str(), &st) != 0) return 0;
-  std::ifstream locks("/proc/locks");
-  std::string line;
-  // "1: FLOCK  ADVISORY  WRITE 5873 fd:01:1234567 0 EOF"; waiters are "1: -> FLOCK ...".
-  while (std::getline(locks, line)) {
-    std::istringstream in(line);
-    std::string number, kind, mode, access, pid, id;
-    if (!(in >> number >> kind) || kind != "FLOCK") continue;
-    if (!(in >> mode >> access >> pid >> id)) continue;
-    unsigned major_no = 0, minor_no = 0;
-    unsigned long long inode = 0;
-    if (std::sscanf(id.c_str(), "%x:%x:%llu", &major_no, &minor_no, &inode) != 3) continue;
-    if (major_no == major(st.st_dev) && minor_no == minor(st.st_dev) && inode == st.st_ino) {
-      try {
-        return std::stoi(pid);
-      } catch (const std::exception&) {
-        return 0;
-      }
-    }
-  }
-  return 0;
-}
 
 namespace {
 
@@ -234,7 +210,7 @@ RunStatus read_run_status(const std::string& dir) {
   try {
     read_config(d, s);
     read_progress(d, s);
-    s.pid = run_lock_holder(dir);
+    s.pid = io::run_lock_holder(dir);
     if (s.pid != 0)
       s.state = RunState::running;
     else

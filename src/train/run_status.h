@@ -62,8 +62,4 @@ RunStatus read_run_status(const std::string& dir);
 // read again whole. Safe to call from several threads.
 std::shared_ptr<const std::vector<nlohmann::json>> read_complete_jsonl_rows(const std::string& path);
 
-// The pid holding `dir`'s run lock (io/run_lock.h), or 0: read from /proc/locks, so that asking
-// cannot collide with a run that is taking the lock at that moment.
-int run_lock_holder(const std::string& dir);
-
 }  // namespace edac::train
