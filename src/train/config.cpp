@@ -497,6 +497,8 @@ bool changes_results(const std::string& name) {
 }
 }  // namespace
 
+bool may_change_on_resume(const std::string& name) { return !changes_results(name) && name != "run_dir"; }
+
 // The keys the fingerprint hashed when this rule was made (2026-12-21), always. A key added since enters the
 // fingerprint only when its value is not its default, so that adding a key (which every run
 // made before leaves at its default) changes no existing run's fingerprint, sweep run id or

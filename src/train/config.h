@@ -106,6 +106,11 @@ void validate(const TrainConfig& config, const ConfigOrigins& origins = {});
 // --print-config shows; a run's config.yaml keeps every key, as its fingerprint does).
 std::string to_yaml(const TrainConfig& config, bool only_keys_read = false);
 
+// Whether `--resume` may change key `name` (a canonical key name): exactly the keys the
+// fingerprint leaves out (threads, eval_envs, progress, keep_checkpoints, num_epochs to extend a
+// run, dataset and data_dir for the same data moved), but run_dir, which is the run's own.
+bool may_change_on_resume(const std::string& name);
+
 // A fingerprint of everything that changes results (not threads, progress or run_dir).
 std::string config_fingerprint(const TrainConfig& config);
 // The keys that change results and differ, as "eta 1.0 vs 2.0" (a's value first).

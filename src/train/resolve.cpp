@@ -54,8 +54,7 @@ ResumedConfig resolve_resume(const std::string& run_dir,
     std::replace(k.begin(), k.end(), '-', '_');
     // Where the dataset is may change (a moved file, another machine's path): the checkpoint's
     // dataset fingerprint checks that it is the same data.
-    if (k != "threads" && k != "eval_envs" && k != "progress" && k != "num_epochs" && k != "keep_checkpoints" &&
-        k != "dataset" && k != "data_dir")
+    if (!may_change_on_resume(k))
       throw Error("--" + key + ": cannot be changed on --resume (only threads, eval_envs, progress, keep_checkpoints, "
                   "num_epochs, and dataset or data_dir for the same data moved, can); start a new run for other settings");
     std::string v = value;
