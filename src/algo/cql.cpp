@@ -165,7 +165,9 @@ void Cql::critic_member(int k, int) {
   std::fill(grads, grads + critics_.member_size(), 0.0f);
 
   const double inv_B = 1.0 / B_, w = config_.cql_alpha, temp = config_.cql_temp;
-  const double log_uniform_density = A_ * std::log(0.5);
+  // The uniform actions' density on [−max_action, max_action]^A (CORL's log 0.5^A at its only
+  // max_action, 1).
+  const double log_uniform_density = A_ * std::log(0.5 / config_.max_action);
   // Without importance sampling the logsumexp also includes Q_k(s, a) itself (CORL).
   const int count = 3 * n_ + (config_.cql_importance_sample ? 0 : 1);
   std::vector<double>& c = lse_terms_[k];
