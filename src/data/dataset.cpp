@@ -65,6 +65,11 @@ void read_in_child_first(const std::string& path) {
   }
   if (child == 0) {
     ::close(pipe_fds[0]);
+    // The child keeps only the descriptors it uses: a run's lock (io/run_lock.h) held through an
+    // inherited one would outlive a parent that dies meanwhile, refusing the next resume.
+    const auto keep = static_cast<unsigned>(pipe_fds[1]);
+    if (keep > 3) ::close_range(3, keep - 1, 0);
+    ::close_range(std::max(3u, keep + 1), ~0U, 0);
     // Its crash is reported by the parent; a sanitizer's report of it would read as edac's own.
     const int null_fd = ::open("/dev/null", O_WRONLY);
     if (null_fd >= 0) ::dup2(null_fd, 2);
