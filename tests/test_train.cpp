@@ -150,6 +150,8 @@ TEST(TrainConfig, CorlFilesTrainTheAlgorithmTheirNameSays) {
   EXPECT_EQ(set.reward_bias, 0.0);
   EXPECT_EQ(set.eval_seed, 42);
   EXPECT_EQ(from_yaml("name: BC\nseed: 5\n").eval_seed, 5);
+  // Without normalize_reward cql.py never reads them: edac's defaults stay (and the run id).
+  EXPECT_EQ(from_yaml("name: CQL\nnormalize_reward: false\n").reward_scale, 1.0);
 
   // As in CORL, reward_scale and reward_bias belong to normalize_reward: without it, a note.
   std::vector<std::string> resolved_notes;

@@ -43,8 +43,10 @@ void apply_corl_script_defaults(TrainConfig& config, const std::string& algorith
     notes.push_back(where + ": " + key + " set as CORL's " + algorithm + " script runs (" + why + ")");
   };
   if (algorithm == "cql") {
-    set("reward_scale", &TrainConfig::reward_scale, 5.0, "its default; used with normalize_reward");
-    set("reward_bias", &TrainConfig::reward_bias, -1.0, "its default; used with normalize_reward");
+    if (config.normalize_reward) {  // the only place cql.py uses them
+      set("reward_scale", &TrainConfig::reward_scale, 5.0, "its default, applied with normalize_reward");
+      set("reward_bias", &TrainConfig::reward_bias, -1.0, "its default, applied with normalize_reward");
+    }
     if (keys_in_file.count("actor_learning_rate"))
       set("alpha_learning_rate", &TrainConfig::alpha_learning_rate, config.actor_learning_rate, "policy_lr also sets it");
   }

@@ -27,9 +27,9 @@ const std::vector<FixedKey>& fixed_keys();
 // A CORL file names its script (its `name:`, as config.cpp reads it) but leaves out the keys
 // whose script defaults differ from edac's, or that one script key sets two of: those are set
 // as that script runs, each with a note, unless the file (`keys_in_file`, edac names) sets
-// them. CQL (cql.py): reward_scale 5.0 and reward_bias −1.0 (its dataclass declares both
-// twice; the later values win), the α learning rate = policy_lr, and evaluation seeded with
-// `seed`; BC (any_percent_bc.py): evaluation seeded with `seed`.
+// them. CQL (cql.py): with normalize_reward, reward_scale 5.0 and reward_bias −1.0 (its
+// dataclass declares both twice; the later values win); the α learning rate = policy_lr, and
+// evaluation seeded with `seed`; BC (any_percent_bc.py): evaluation seeded with `seed`.
 void apply_corl_script_defaults(TrainConfig& config, const std::string& algorithm, const std::set<std::string>& keys_in_file,
                                 const std::string& where, std::vector<std::string>& notes, ConfigOrigins* origins);
 
