@@ -123,7 +123,7 @@ void add_policy_commands(CLI::App& root, Commands& out) {
 
   auto exp = std::make_shared<ExportArgs>();
   CLI::App* export_cmd = root.add_subcommand("export", "Write a checkpoint's actor alone as a policy file");
-  export_cmd->add_option("policy", exp->policy, "Checkpoint or run directory")->required();
+  export_cmd->add_option("policy", exp->policy, "Actor file, checkpoint or run directory")->required();
   export_cmd->add_option("--out", exp->out, "Output .safetensors file")->required();
   export_cmd->add_flag("--best", exp->best, "With a run directory: its best checkpoint");
   export_cmd->add_flag("--overwrite", exp->overwrite, "Replace an existing file");
