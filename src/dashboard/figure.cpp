@@ -14,6 +14,7 @@
 
 #include "core/data_file.h"
 #include "core/error.h"
+#include "core/scratch_folder.h"
 #include "io/safetensors.h"
 
 extern char** environ;
@@ -49,18 +50,6 @@ std::string read_all(const fs::path& path) {
 }
 
 // A private folder for the tool's input and output, removed however the drawing ends.
-struct ScratchDir {
-  fs::path path;
-  ScratchDir() {
-    std::string pattern = (fs::temp_directory_path() / "edac-figure-XXXXXX").string();
-    require(::mkdtemp(pattern.data()) != nullptr, "cannot make a temporary folder in " + fs::temp_directory_path().string());
-    path = pattern;
-  }
-  ~ScratchDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-};
 
 }  // namespace
 
@@ -68,8 +57,8 @@ void write_curve_figure(const nlohmann::json& curve_data, const std::string& out
   const std::string ext = fs::path(out_path).extension().string();
   require(ext == ".svg" || ext == ".png", "figure file '" + out_path + "' must end in .svg or .png");
   const std::string script = data_file("web/dist/plot.mjs");
-  const ScratchDir scratch;
-  const fs::path input = scratch.path / "curves.json", svg = scratch.path / "figure.svg";
+  const ScratchFolder scratch("edac-figure");
+  const fs::path input = scratch.path() / "curves.json", svg = scratch.path() / "figure.svg";
   {
     std::ofstream out(input, std::ios::binary);
     out << curve_data.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
@@ -78,7 +67,7 @@ void write_curve_figure(const nlohmann::json& curve_data, const std::string& out
   run_tool({"node", script, input.string(), svg.string()}, "nodejs");
   fs::path result = svg;
   if (ext == ".png") {
-    result = scratch.path / "figure.png";
+    result = scratch.path() / "figure.png";
     // Twice the SVG's size, for sharp lines on a screen or in a document.
     run_tool({"rsvg-convert", "--zoom=2", "--background-color=white", "--output", result.string(), svg.string()}, "librsvg2-bin");
   }

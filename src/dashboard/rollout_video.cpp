@@ -1,7 +1,5 @@
 #include "dashboard/rollout_video.h"
 
-#include <stdlib.h>
-
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -10,31 +8,13 @@
 #include <utility>
 
 #include "core/error.h"
+#include "core/scratch_folder.h"
 #include "render/episode_video.h"
 
 namespace edac::dashboard {
 namespace fs = std::filesystem;
 
 namespace {
-
-// A folder of its own under the system's temporary folder, removed with everything in it
-// however the render ends.
-class ScratchFolder {
- public:
-  ScratchFolder() : path_((fs::temp_directory_path() / "edac-video-XXXXXX").string()) {
-    if (!::mkdtemp(path_.data())) throw Error("cannot make a temporary folder for the video");
-  }
-  ~ScratchFolder() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  ScratchFolder(const ScratchFolder&) = delete;
-  ScratchFolder& operator=(const ScratchFolder&) = delete;
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-};
 
 // The last few videos by what they show: the checkpoint file (its path, size and time: a
 // checkpoint rewritten under the same name is another video) and the seed.
@@ -51,11 +31,11 @@ std::string key_of(const RolloutTarget& t) {
 }
 
 std::string render(const RolloutTarget& t) {
-  const ScratchFolder folder;
+  const ScratchFolder folder("edac-video");
   render::VideoOptions video;
   video.policy_file = t.checkpoint_path;
   video.env = t.run.config.env_name;
-  video.out = folder.path() + "/rollout.mp4";
+  video.out = (folder.path() / "rollout.mp4").string();
   video.width = 480;
   video.height = 320;
   video.seed = t.seed;
