@@ -153,6 +153,22 @@ TEST(D4rl, EpisodesSplitAtTerminalsAndTimeoutsWithPartialTail) {
   EXPECT_DOUBLE_EQ(s.mean, 10.5);
 }
 
+TEST(D4rl, SegmentReturnsAreCorlsReturnRangeOverQlearningRows) {
+  // CORL's normalize_reward range: qlearning_dataset(tiny) keeps rows 0, 1, 2, 3, 4, 6
+  // (row 5, a timeout, and the last row are dropped); cut at the terminal (row 2) and every 3
+  // rows, that is [1 2 3] = 6 and [4 5 7] = 16, which straddles the timeout. The file's
+  // episodes return 6 and 15.
+  const auto t = data::qlearning_dataset(tiny(), false, 3);
+  const auto s = data::segment_return_stats(t, 3);
+  EXPECT_EQ(s.episodes, 2);
+  EXPECT_DOUBLE_EQ(s.min, 6);
+  EXPECT_DOUBLE_EQ(s.max, 16);
+  // A segment shorter than max_episode_steps at the end is not counted; a terminal ends one early.
+  const auto long_segments = data::segment_return_stats(t, 4);
+  EXPECT_EQ(long_segments.episodes, 1);  // [1 2 3] at the terminal; [4 5 7] unfinished
+  EXPECT_DOUBLE_EQ(long_segments.max, 6);
+}
+
 TEST(D4rl, FileNamesGiveEnvKindAndVersion) {
   auto n = data::parse_dataset_name("/x/hopper_medium_replay-v2.hdf5");
   EXPECT_EQ(n.env, "hopper");

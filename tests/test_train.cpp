@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -20,7 +21,10 @@
 #include "nn/gemm.h"
 #include "io/run_lock.h"
 #include "io/tensorboard.h"
+#include "data/d4rl.h"
+#include "env/environment.h"
 #include "train/config.h"
+#include "train/dataset.h"
 #include "train/resolve.h"
 
 namespace edac {
@@ -123,6 +127,51 @@ load_model: ""
   // Values edac does not implement are refused, not ignored.
   EXPECT_NE(error_of([] { from_yaml("cql_lagrange: true\n"); }).find("not implemented"), std::string::npos);
   EXPECT_NE(error_of([] { from_yaml("bc_steps: 1000\n"); }).find("bc_steps"), std::string::npos);
+}
+
+TEST(TrainData, NormalizeRewardScalesByCorlsSegmentRange) {
+  // Three timed-out hopper episodes of 1000 rows, reward 1 but 101 at row 999 (its timeout row)
+  // and 51 at row 1500: the episodes return 1100, 1050 and 1000 (range 100). qlearning_dataset
+  // drops rows 999, 1999 and 2999, so CORL's 1000-row segments are rows 0-998 + 1000 (return
+  // 1000) and 1001-1998 + 2000-2001 (1050), with 997 rows left over: range 50, scale 1000 / 50.
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("edac_test_normalize_reward_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  Rng rng(7, "normalize_reward");
+  data::D4rlDataset d;
+  d.rows = 3000;
+  d.obs_dim = 11;
+  d.act_dim = 3;
+  for (int i = 0; i < d.rows; ++i) {
+    for (int k = 0; k < 11; ++k) d.observations.push_back(float(rng.uniform(-1, 1)));
+    for (int k = 0; k < 3; ++k) d.actions.push_back(float(rng.uniform(-0.9, 0.9)));
+  }
+  d.rewards.assign(d.rows, 1.0f);
+  d.rewards[999] = 101;
+  d.rewards[1500] = 51;
+  d.terminals.assign(d.rows, 0);
+  d.timeouts.assign(d.rows, 0);
+  d.timeouts[999] = d.timeouts[1999] = d.timeouts[2999] = 1;
+  d.has_timeouts = true;
+  const std::string path = (dir / "hopper_medium-v2.hdf5").string();
+  data::write_d4rl(path, d);
+
+  TrainConfig c = from_yaml("env_name: hopper-medium-v2\nnormalize_reward: true\nreward_scale: 5\nreward_bias: -1\n");
+  c.dataset = path;
+  const train::PreparedData p = train::prepare_data(c, env::env_spec(c.env_name));
+  ASSERT_EQ(p.transitions.size, 2997);
+  EXPECT_FLOAT_EQ(p.transitions.rewards[0], 1 * (1000.0 / 50) * 5 - 1);
+  EXPECT_FLOAT_EQ(p.transitions.rewards[1499], 51 * (1000.0 / 50) * 5 - 1);  // row 1500: one row dropped before it
+
+  // Returns the segments cannot tell apart (rewards 0): an error naming the rule, not a division by zero.
+  std::fill(d.rewards.begin(), d.rewards.end(), 0.0f);
+  data::write_d4rl(path, d, {});
+  const std::string error = error_of([&] { train::prepare_data(c, env::env_spec(c.env_name)); });
+  EXPECT_NE(error.find("normalize_reward needs segments (CORL's: up to a terminal or 1000 rows) of different "
+                       "returns; this data has 2 segments, all of return 0"),
+            std::string::npos)
+      << error;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(TrainConfig, CorlFilesTrainTheAlgorithmTheirNameSays) {

@@ -110,6 +110,23 @@ ReturnStats return_stats(const std::vector<Episode>& episodes) {
   return s;
 }
 
+ReturnStats segment_return_stats(const TransitionSet& t, int max_episode_steps) {
+  std::vector<Episode> segments;
+  Episode current;
+  for (std::int64_t i = 0; i < t.size; ++i) {
+    current.episode_return += t.rewards[static_cast<std::size_t>(i)];
+    const bool terminal = t.terminals[static_cast<std::size_t>(i)] != 0.0f;
+    if (terminal || i + 1 - current.begin == max_episode_steps) {
+      current.end = i + 1;
+      current.terminated = terminal;
+      segments.push_back(current);
+      current = Episode{};
+      current.begin = i + 1;
+    }
+  }
+  return return_stats(segments);
+}
+
 ReplayBuffer::ReplayBuffer(TransitionSet transitions) : t_(std::move(transitions)) {
   require(t_.size >= 1, "the replay buffer needs at least one transition");
 }

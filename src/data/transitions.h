@@ -40,6 +40,12 @@ struct ReturnStats {
 };
 ReturnStats return_stats(const std::vector<Episode>& episodes);
 
+// The returns of a transition set's segments as CORL's return_reward_range cuts them (its
+// normalize_reward scale): a segment ends at a terminal or after max_episode_steps rows, and
+// the unfinished rows at the end are not one. On qlearning_dataset's rows, which lack each
+// timed-out episode's last row, segments do not line up with episodes (docs/algorithms.md).
+ReturnStats segment_return_stats(const TransitionSet& transitions, int max_episode_steps);
+
 // A batch of sampled transitions (owned arrays the learner reads through spans).
 struct SampledBatch {
   int size = 0;

@@ -54,7 +54,7 @@ const std::vector<Option>& options() {
     for (const auto& k : algo::learner_keys()) t.push_back({k.name, as_config_field(k.field), k.help});
     const std::vector<Option> run_keys = {
       {"normalize", &TrainConfig::normalize, "Normalise observations by the dataset's mean and std"},
-      {"normalize_reward", &TrainConfig::normalize_reward, "Scale rewards by 1000 / (max - min episode return)"},
+      {"normalize_reward", &TrainConfig::normalize_reward, "Scale rewards by 1000 / (max - min return of CORL's 1000-row segments)"},
       {"reward_scale", &TrainConfig::reward_scale, "Reward multiplier, with normalize_reward (as CORL)"},
       {"reward_bias", &TrainConfig::reward_bias, "Reward offset after reward_scale, with normalize_reward (as CORL)"},
       {"buffer_size", &TrainConfig::buffer_size, "Replay capacity; 0: the dataset's size; a larger dataset is an error"},

@@ -26,7 +26,7 @@ struct TrainConfig : algo::LearnerSettings {
 
   // Data.
   bool normalize = false;         // observations to zero mean, unit std (CQL and BC in CORL)
-  bool normalize_reward = false;  // rewards × 1000 / (max − min episode return), as CORL
+  bool normalize_reward = false;  // rewards × 1000 / (max − min segment return), as CORL
   double reward_scale = 1.0;      // with normalize_reward, then r · scale + bias (CORL)
   double reward_bias = 0.0;
   long long buffer_size = 0;      // 0: the dataset's size; else an error if the dataset is larger (CORL)

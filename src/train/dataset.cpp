@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
@@ -15,6 +16,12 @@ namespace edac::train {
 namespace fs = std::filesystem;
 
 namespace {
+
+std::string shortest(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", v);
+  return text;
+}
 
 std::string home_dir() {
   const char* home = std::getenv("HOME");
@@ -79,12 +86,16 @@ PreparedData prepare_data(const TrainConfig& c, const env::EnvSpec& spec) {
                 std::to_string(c.buffer_size) + " (raise buffer_size or set it to 0)");
 
   if (c.normalize_reward) {
-    // CORL's modify_reward for MuJoCo: r · 1000 / (max − min episode return), then
-    // · reward_scale + reward_bias (which CORL applies only here, with normalize_reward).
-    const data::ReturnStats stats = data::return_stats(data::split_episodes(ds));
+    // CORL's modify_reward for MuJoCo: r · 1000 / (max − min segment return), then
+    // · reward_scale + reward_bias (which CORL applies only here, with normalize_reward); the
+    // segments as CORL cuts the transition set, not the file's episodes (docs/algorithms.md).
+    const data::ReturnStats stats = data::segment_return_stats(t, spec.max_episode_steps);
     const double range = stats.max - stats.min;
     if (stats.episodes < 1 || !(range > 0))
-      throw Error(p.path + ": normalize_reward needs complete episodes with different returns");
+      throw Error(p.path + ": normalize_reward needs segments (CORL's: up to a terminal or " +
+                  std::to_string(spec.max_episode_steps) + " rows) of different returns; this data has " +
+                  std::to_string(stats.episodes) + (stats.episodes == 1 ? " segment" : " segments") +
+                  (stats.episodes > 1 ? ", all of return " + shortest(stats.min) : std::string()));
     const double scale = spec.max_episode_steps / range;
     for (auto& r : t.rewards) r = static_cast<float>(r * scale * c.reward_scale + c.reward_bias);
   }
