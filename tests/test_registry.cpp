@@ -105,7 +105,7 @@ TEST(LearnerRegistry, AToyLearnerRegisteredInOnePlaceTrainsAndResumesThroughEdac
   }
 
   const train::TrainResult first = train::train(c, false, {});
-  EXPECT_EQ(first.status, "finished");
+  EXPECT_EQ(first.status, train::RunState::finished);
   EXPECT_EQ(first.updates, 20);
   std::vector<nlohmann::json> rows = read_rows(dir / "run" / "metrics.jsonl");
   ASSERT_EQ(rows.size(), 2u);
@@ -117,7 +117,7 @@ TEST(LearnerRegistry, AToyLearnerRegisteredInOnePlaceTrainsAndResumesThroughEdac
 
   // Extended by one epoch from its checkpoint, with the toy learner's own state.
   const train::TrainResult extended = train::resume(c.run_dir, {{"num_epochs", "3"}}, {});
-  EXPECT_EQ(extended.status, "finished");
+  EXPECT_EQ(extended.status, train::RunState::finished);
   EXPECT_EQ(extended.updates, 30);
   rows = read_rows(dir / "run" / "metrics.jsonl");
   EXPECT_EQ(rows.size(), 3u);

@@ -31,7 +31,7 @@ py::object number_or_none(double v) { return std::isfinite(v) ? py::object(py::f
 py::dict result_dict(const train::TrainResult& r) {
   py::dict d;
   d["run_dir"] = r.run_dir;
-  d["status"] = r.status;
+  d["status"] = train::run_state_name(r.status);
   d["updates"] = r.updates;
   d["epochs"] = r.epochs;
   d["last_normalized_score"] = number_or_none(r.last_score);

@@ -195,8 +195,8 @@ int run_task(const TaskArgs& a) {
   hooks.message = say;
   take_stop_signals_on_own_thread();
   const train::TrainResult r = sweep::run_task(a.dir, a.tasks, a.index, hooks);
-  say(r.run_dir + ": " + r.status);
-  if (r.status == "interrupted") {
+  say(r.run_dir + ": " + train::run_state_name(r.status));
+  if (r.status == train::RunState::interrupted) {
     sweep::requeue_if_out_of_time(say);
     return 128 + stop_signal();
   }

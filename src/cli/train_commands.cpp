@@ -26,7 +26,7 @@ struct TrainArgs {
 void print_result(const train::TrainResult& result, bool json) {
   if (json) {
     std::cout << nlohmann::json{{"run_dir", result.run_dir},
-                                {"status", result.status},
+                                {"status", train::run_state_name(result.status)},
                                 {"updates", result.updates},
                                 {"epochs", result.epochs},
                                 {"last_normalized_score", io::json_number(result.last_score)},
@@ -42,10 +42,10 @@ void print_result(const train::TrainResult& result, bool json) {
     std::printf("%s: %lld updates in %.0f s; last normalised score %.1f (return %.1f), best %.1f at epoch %d\n"
                 "run directory: %s (metrics.csv and metrics.jsonl per epoch; scripts/curves.py %s prints the curve; "
                 "TensorBoard reads its events file, from pip install tensorboard)\n",
-                result.status.c_str(), result.updates, result.wall_s, result.last_score, result.last_return,
+                train::run_state_name(result.status), result.updates, result.wall_s, result.last_score, result.last_return,
                 result.best_score, result.best_epoch, result.run_dir.c_str(), result.run_dir.c_str());
   } else {
-    std::printf("%s: %lld updates in %.0f s, not evaluated yet\nrun directory: %s\n", result.status.c_str(),
+    std::printf("%s: %lld updates in %.0f s, not evaluated yet\nrun directory: %s\n", train::run_state_name(result.status),
                 result.updates, result.wall_s, result.run_dir.c_str());
   }
 }
@@ -86,7 +86,7 @@ int run_train(const TrainArgs& a, const CLI::App& cmd) {
     result = train::train(resolved.config, a.overwrite, hooks);
   }
   print_result(result, a.json);
-  if (result.status == "interrupted") return 128 + stop_signal();
+  if (result.status == train::RunState::interrupted) return 128 + stop_signal();
   return 0;
 }
 

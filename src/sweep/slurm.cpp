@@ -421,7 +421,6 @@ train::TrainResult run_task(const std::string& sweep_dir, const std::string& tas
   say("edac sweep task " + std::to_string(index) + ": " + run->id + " (" + run->label + "): " + action_name(plan.action));
   train::TrainResult result;
   result.run_dir = run->run_dir;
-  result.status = action_name(plan.action);
   switch (plan.action) {
     case Action::start:
     case Action::restart: {
@@ -431,8 +430,9 @@ train::TrainResult run_task(const std::string& sweep_dir, const std::string& tas
     case Action::resume: return train::resume(run->run_dir, {{"progress", "lines"}}, hooks);
     case Action::extend:
       return train::resume(run->run_dir, {{"progress", "lines"}, {"num_epochs", std::to_string(run->num_epochs)}}, hooks);
-    case Action::finished: return result;
+    case Action::finished: return result;  // status finished
     case Action::running:
+      result.status = train::RunState::running;
       say("running in another process (pid " + std::to_string(plan.status.pid) + "): nothing to do");
       return result;
     case Action::failed:

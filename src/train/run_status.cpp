@@ -19,18 +19,6 @@
 namespace edac::train {
 namespace fs = std::filesystem;
 
-const char* run_state_name(RunState state) {
-  switch (state) {
-    case RunState::not_started: return "not started";
-    case RunState::running: return "running";
-    case RunState::finished: return "finished";
-    case RunState::interrupted: return "interrupted";
-    case RunState::failed: return "failed";
-    case RunState::unreadable: return "unreadable";
-  }
-  return "unreadable";
-}
-
 double RunStatus::eta_s() const {
   if (state != RunState::running || !(updates_per_s > 0)) return NAN;
   return static_cast<double>(updates_planned - updates_done) / updates_per_s;
@@ -176,26 +164,30 @@ void read_summary(const fs::path& dir, RunStatus& s) {
     return;
   }
   const std::string name = status->get<std::string>();
+  const std::optional<RunState> written = written_run_state(name);
+  if (!written) {
+    s.state = RunState::unreadable;
+    s.reason = path.string() + ": unknown status '" + name + "'";
+    return;
+  }
   const long long updates = j.value("updates", -1LL);
-  if (updates > s.updates_done && (name == "interrupted" || name == "finished")) s.updates_done = updates;
-  if (name == "failed") {
+  const bool stopped = *written == RunState::finished || *written == RunState::interrupted;
+  if (updates > s.updates_done && stopped) s.updates_done = updates;
+  if (*written == RunState::failed) {
     s.state = RunState::failed;
-  } else if (name == "finished" && updates == s.updates_done) {
+  } else if (*written == RunState::finished && updates == s.updates_done) {
     // A finished run extended later (--resume --num-epochs) and killed before its next summary
     // is not finished: its metrics went past the summary.
     s.state = s.updates_done >= s.updates_planned ? RunState::finished : RunState::interrupted;
     if (s.state == RunState::interrupted) s.reason = "extended to " + std::to_string(s.config.num_epochs) + " epochs";
-  } else if (name == "interrupted" && updates == s.updates_done) {
+  } else if (*written == RunState::interrupted && updates == s.updates_done) {
     s.state = RunState::interrupted;
-  } else if (name == "finished" || name == "interrupted") {
+  } else if (stopped) {
     s.state = RunState::interrupted;
     s.reason = "killed: metrics past summary.json";
-  } else if (name == "running") {  // and no process holds its lock
+  } else {  // running, and no process holds its lock
     s.state = RunState::interrupted;
     s.reason = "killed while running";
-  } else {
-    s.state = RunState::unreadable;
-    s.reason = path.string() + ": unknown status '" + name + "'";
   }
 }
 

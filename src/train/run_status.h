@@ -10,18 +10,9 @@
 #include <vector>
 
 #include "train/config.h"
+#include "train/run_state.h"
 
 namespace edac::train {
-
-enum class RunState {
-  not_started,  // no config.yaml yet (a sweep's run that was never started)
-  running,      // an edac process holds the run's lock now
-  finished,     // summary.json says finished
-  interrupted,  // stopped before its last epoch (SIGINT, SIGTERM, a time limit, or killed)
-  failed,       // summary.json says failed (a non-finite update)
-  unreadable,   // config.yaml or summary.json cannot be read; `reason` says why
-};
-const char* run_state_name(RunState state);
 
 // One evaluation of a run (a metrics.jsonl row with a normalised score).
 struct Evaluation {

@@ -66,8 +66,8 @@ void check_memory(const TrainConfig& c, const env::EnvSpec& spec) {
 }
 
 void write_summary(const std::string& run_dir, const TrainConfig& c, const RunProgress& s, long long updates,
-                   const std::string& status, const std::string& dataset) {
-  nlohmann::json j{{"status", status},
+                   RunState status, const std::string& dataset) {
+  nlohmann::json j{{"status", run_state_name(status)},
                    {"algorithm", c.algorithm},
                    {"env_name", c.env_name},
                    {"dataset", dataset},
@@ -191,7 +191,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   const double wall_before = s.wall_s;
   auto elapsed = [&] { return wall_before + std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count(); };
   const long long updates_at_start = learner->step();
-  std::string status = "finished";
+  RunState status = RunState::finished;
   auto epoch_start = std::chrono::steady_clock::now();
   long long epoch_start_updates = learner->step();
   bool metrics_checked = false;
@@ -216,7 +216,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   while (s.epoch < c.num_epochs) {
     for (; s.update_in_epoch < c.num_updates_on_epoch; ++s.update_in_epoch) {
       if (hooks.stop_requested && hooks.stop_requested()) {
-        status = "interrupted";
+        status = RunState::interrupted;
         break;
       }
       buffer.sample(s.sampling_rng, c.batch_size, batch);
@@ -233,7 +233,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
           throw Error(std::string(e.what()) + "; the run stopped before its first epoch ended, and " + run_dir +
                       " is left as it was");
         open_files();
-        write_summary(run_dir, c, s, learner->step(), "failed", data.path);
+        write_summary(run_dir, c, s, learner->step(), RunState::failed, data.path);
         const std::string newest = newest_checkpoint(run_dir);
         throw Error(std::string(e.what()) + "; the run stopped (summary.json: failed)" +
                     (newest.empty() ? "" : "; its newest checkpoint is " + newest));
@@ -255,7 +255,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
       progress.update(learner->step(), total_updates, (learner->step() - updates_at_start) / std::max(run_s, 1e-9),
                       s.last_score);
     }
-    if (status == "interrupted") break;
+    if (status == RunState::interrupted) break;
 
     // End of an epoch: means, evaluation, rows, checkpoints.
     ++s.epoch;
@@ -349,18 +349,18 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
     s.metric_sums.assign(s.metric_sums.size(), 0.0);
     if (new_best) write_checkpoint("best.safetensors");
     if (s.epoch % c.checkpoint_every == 0 || s.epoch == c.num_epochs) checkpoint();
-    if (evaluate || s.epoch == c.num_epochs) write_summary(run_dir, c, s, updates, s.epoch == c.num_epochs ? "finished" : "running", data.path);
+    if (evaluate || s.epoch == c.num_epochs) write_summary(run_dir, c, s, updates, s.epoch == c.num_epochs ? RunState::finished : RunState::running, data.path);
     if (hooks.epoch_done) hooks.epoch_done(row.dump());
     epoch_start = std::chrono::steady_clock::now();
     epoch_start_updates = updates;
   }
   progress.finish();
-  if (status == "interrupted") {
+  if (status == RunState::interrupted) {
     checkpoint();
-    write_summary(run_dir, c, s, learner->step(), "interrupted", data.path);
+    write_summary(run_dir, c, s, learner->step(), RunState::interrupted, data.path);
     progress.line("interrupted at update " + std::to_string(learner->step()) + "; checkpoint written. Continue with: edac train --resume " + run_dir);
   } else {
-    write_summary(run_dir, c, s, learner->step(), "finished", data.path);
+    write_summary(run_dir, c, s, learner->step(), RunState::finished, data.path);
   }
 
   TrainResult result;

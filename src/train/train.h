@@ -18,12 +18,13 @@
 
 #include "data/transitions.h"
 #include "train/config.h"
+#include "train/run_state.h"
 
 namespace edac::train {
 
 struct TrainResult {
   std::string run_dir;
-  std::string status;  // finished, interrupted
+  RunState status = RunState::finished;  // finished or interrupted
   long long updates = 0;
   int epochs = 0;
   double last_score = 0, last_return = 0;  // the final evaluation (NaN if none yet)
