@@ -13,4 +13,5 @@ grid:
 resources:
   cpus_per_run: 1
   mem: 8G
-  time: "4-00:00:00"     # 3M updates take about a day on one core (docs/performance.md)
+  time: "4-00:00:00"     # 3M updates at N = 10 take about a day on one core, longer with N (N = 500:
+                         # weeks, docs/performance.md#past-two-cores); a task at its limit checkpoints and is requeued

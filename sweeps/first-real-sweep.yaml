@@ -2,7 +2,7 @@
 # seeds 0 and 1, 500 000 updates each (500 epochs x 1000), evaluated every 5 epochs (5000
 # updates) with 10 episodes. In bf16: about twice as fast, and the long-run check of bf16 that
 # the 50k-update precision sweep cannot be (docs/performance.md#bf16-training). 4 runs, about
-# 2.5-3 h each on one core:
+# 4.5 h (EDAC) and 2.5 h (SAC-N) each on one core, two side by side on 2 cores:
 #   edac sweep sweeps/first-real-sweep.yaml --jobs 2      (Ctrl-C checkpoints; the same command resumes)
 #   edac report runs/first-real-sweep --out runs/first-real-sweep/report
 name: first-real-sweep
