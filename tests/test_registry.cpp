@@ -11,6 +11,7 @@
 #include "collect/collect.h"
 #include "core/error.h"
 #include "env/environment.h"
+#include "helpers.h"
 #include "nn/actor.h"
 #include "train/config.h"
 #include "train/train.h"
@@ -121,6 +122,20 @@ TEST(LearnerRegistry, AToyLearnerRegisteredInOnePlaceTrainsAndResumesThroughEdac
   EXPECT_EQ(extended.updates, 30);
   rows = read_rows(dir / "run" / "metrics.jsonl");
   EXPECT_EQ(rows.size(), 3u);
+
+  // A run whose directory is removed and made anew under it (by hand, or by another job's
+  // cleanup) stops at its next write and leaves nothing in the new directory.
+  train::TrainConfig replaced = c;
+  replaced.run_dir = (dir / "replaced").string();
+  train::TrainHooks hooks;
+  hooks.epoch_done = [&](const std::string&) {
+    fs::remove_all(replaced.run_dir);
+    fs::create_directories(replaced.run_dir);
+  };
+  const std::string error = testing::error_of([&] { train::train(replaced, false, hooks); });
+  EXPECT_NE(error.find(replaced.run_dir + " was removed, moved or replaced while this run trained"), std::string::npos)
+      << error;
+  EXPECT_TRUE(fs::is_empty(replaced.run_dir));
   fs::remove_all(dir);
 }
 

@@ -309,6 +309,15 @@ TEST(RunDirectoryLock, OneHolderAtATimeAndReleasedWhenDropped) {
         << refused;
   }
   EXPECT_EQ(error_of([&] { io::RunDirectoryLock again(dir); }), "");
+  // The flock holds a file: a directory made anew (or moved away) is no longer guarded by it.
+  const io::RunDirectoryLock held(dir);
+  EXPECT_TRUE(held.guards_its_path());
+  std::filesystem::remove_all(dir);
+  EXPECT_FALSE(held.guards_its_path());
+  std::filesystem::create_directories(dir);
+  const io::RunDirectoryLock other(dir);  // a second run can take the new directory's lock
+  EXPECT_FALSE(held.guards_its_path());
+  EXPECT_TRUE(other.guards_its_path());
   std::filesystem::remove_all(dir);
 }
 

@@ -18,8 +18,8 @@
 
 namespace edac::io {
 
-RunDirectoryLock::RunDirectoryLock(const std::string& dir) {
-  const std::string path = (std::filesystem::path(dir) / ".lock").string();
+RunDirectoryLock::RunDirectoryLock(const std::string& dir) : path_((std::filesystem::path(dir) / ".lock").string()) {
+  const std::string& path = path_;
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw Error("cannot open '" + path + "': " + std::strerror(errno));
   if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
@@ -52,6 +52,12 @@ RunDirectoryLock::RunDirectoryLock(const std::string& dir) {
 
 RunDirectoryLock::~RunDirectoryLock() {
   if (fd_ >= 0) ::close(fd_);  // closing releases the flock
+}
+
+bool RunDirectoryLock::guards_its_path() const {
+  struct stat held {}, now {};
+  if (::fstat(fd_, &held) != 0 || ::stat(path_.c_str(), &now) != 0) return false;
+  return held.st_dev == now.st_dev && held.st_ino == now.st_ino;
 }
 
 int run_lock_holder(const std::string& dir) {

@@ -17,7 +17,12 @@ class RunDirectoryLock {
   RunDirectoryLock(const RunDirectoryLock&) = delete;
   RunDirectoryLock& operator=(const RunDirectoryLock&) = delete;
 
+  // Whether DIR/.lock is still the file this lock holds. A directory removed, moved or made
+  // anew under a running run no longer is: the flock guards a file, not a path.
+  bool guards_its_path() const;
+
  private:
+  std::string path_;
   int fd_ = -1;
 };
 

@@ -113,8 +113,8 @@ struct RunFiles {
 // the new run first writes its files (its first epoch's end, or a stop), so that a learner that
 // cannot be built (bf16 on a CPU without it) or fails before then leaves the old results as
 // they were.
-TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string& run_dir, bool resuming,
-                     bool rewrite_config, const TrainHooks& hooks, const std::function<void()>& replace_old_run = {}) {
+TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string& run_dir,
+                     const io::RunDirectoryLock& lock, bool resuming, bool rewrite_config, const TrainHooks& hooks, const std::function<void()>& replace_old_run = {}) {
   const env::EnvSpec spec = env::env_spec(c.env_name);
   const int threads = c.threads > 0 ? c.threads : available_cores();
   const int eval_envs = c.eval_envs > 0 ? c.eval_envs : threads;
@@ -159,6 +159,11 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   // update has shown the checkpoint fits the learner, so a refused resume changes nothing.
   std::optional<RunFiles> files;
   auto open_files = [&]() -> RunFiles& {
+    // Every write into the run directory comes through here: none goes to a directory that is
+    // no longer the one locked, where it would mix this run's files with another's.
+    if (!lock.guards_its_path())
+      throw Error(run_dir + " was removed, moved or replaced while this run trained (its .lock is not the file this "
+                            "process locked); the run stopped without writing there");
     if (!files) {
       if (!resuming) {
         io::write_file_atomically((dir / "config.yaml").string(), to_yaml(c));
@@ -420,7 +425,7 @@ TrainResult train(const TrainConfig& config, bool overwrite, const TrainHooks& h
     fs::remove(fs::path(run_dir) / "checkpoints" / "best.safetensors", ignored);
     io::remove_temporary_files((fs::path(run_dir) / "checkpoints").string());
   };
-  return run_loop(c, std::move(data), run_dir, false, false, hooks, existed ? std::function<void()>(replace_old_run) : nullptr);
+  return run_loop(c, std::move(data), run_dir, lock, false, false, hooks, existed ? std::function<void()>(replace_old_run) : nullptr);
 }
 
 TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::string, std::string>>& overrides,
@@ -429,7 +434,7 @@ TrainResult resume(const std::string& run_dir, const std::vector<std::pair<std::
   const io::RunDirectoryLock lock(run_dir);  // before config.yaml is read: a running run may still rewrite it
   const ResumedConfig r = resolve_resume(run_dir, overrides);
   check_memory(r.config, env::env_spec(r.config.env_name));
-  return run_loop(r.config, prepare_data(r.config, env::env_spec(r.config.env_name)), run_dir, true,
+  return run_loop(r.config, prepare_data(r.config, env::env_spec(r.config.env_name)), run_dir, lock, true,
                   r.changed_by_overrides, hooks);
 }
 
