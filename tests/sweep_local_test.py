@@ -102,6 +102,38 @@ def check_bad_input(edac, work, dataset):
     print(f"bad input: {len(cases)} sweep files refused before anything was written")
 
 
+def same_files(a, b, names):
+    return all(open(os.path.join(a, n), "rb").read() == open(os.path.join(b, n), "rb").read() for n in names)
+
+
+def check_only(edac, work, spec, reference):
+    """--only trains a subset of the cells now and lists the rest as pending; the same command
+    without it trains the rest: every run as the full sweep's."""
+    only = os.path.join(work, "only")
+    bad = run([edac, "sweep", spec, "--dir", only, "--only", "algorithm=sacn"], check=False)
+    if bad.returncode != 1 or "--only algorithm=sacn matches no cell" not in bad.stdout or \
+       "its cells have algorithm = edac, sac-n" not in bad.stdout or os.path.exists(only):
+        fail(f"--only with a value no cell has was not refused before anything was written:\n{bad.stdout}")
+    typo = run([edac, "sweep", spec, "--dir", only, "--only", "algoritm=sac-n"], check=False)
+    if typo.returncode != 1 or "did you mean 'algorithm'" not in typo.stdout or os.path.exists(only):
+        fail(f"--only with an unknown key was not refused:\n{typo.stdout}")
+    first = run([edac, "sweep", spec, "--jobs", "2", "--dir", only, "--only", "algorithm=sac-n"]).stdout
+    if "2 of 2 runs to train" not in first:
+        fail("--only algorithm=sac-n did not train 2 runs:\n" + first)
+    rows = statuses(edac, only)
+    states = sorted((r["state"], i.split("-")[0]) for i, r in rows.items())
+    if states != [("finished", "sac"), ("finished", "sac"), ("pending", "edac"), ("pending", "edac")]:
+        fail(f"after --only algorithm=sac-n the sweep's runs are {states}")
+    rest = run([edac, "sweep", spec, "--jobs", "2", "--dir", only]).stdout
+    if "2 of 4 runs to train" not in rest:
+        fail("the sweep without --only did not train the 2 runs left:\n" + rest)
+    for run_id in rows:
+        if not same_files(os.path.join(reference, "runs", run_id), os.path.join(only, "runs", run_id),
+                          ("metrics.jsonl", "metrics.csv")):
+            fail(f"{run_id}: trained in two parts of the sweep, its metrics differ from the whole sweep's")
+    print("--only: a subset trained, the rest pending, then trained: every run as the whole sweep's")
+
+
 def main():
     edac, repo, work = sys.argv[1], sys.argv[2], sys.argv[3]
     shutil.rmtree(work, ignore_errors=True)
@@ -118,6 +150,7 @@ def main():
 
     reference = os.path.join(work, "reference")
     run([edac, "sweep", spec, "--jobs", "2", "--dir", reference])
+    check_only(edac, work, spec, reference)
     # A run directory with files but no config.yaml (a copy that stopped early) is left alone.
     first_id = sorted(statuses(edac, reference))[0]
     partial = os.path.join(work, "partial")

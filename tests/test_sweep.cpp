@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "core/error.h"
+#include "sweep/select.h"
 #include "sweep/slurm.h"
 #include "sweep/spec.h"
 #include "train/config.h"
@@ -38,6 +39,42 @@ TEST(Sweep, GridIsACartesianProductCrossedWithRunsLastKeyFastest) {
   EXPECT_DOUBLE_EQ(spec.cells[6].config.alpha, 0.1);
   EXPECT_EQ(spec.cells[6].config.env_name, "halfcheetah-medium-v2");
   EXPECT_EQ(spec.cells[6].config.threads, 1);
+}
+
+TEST(Sweep, OnlySelectsCellsByTheirResolvedConfigOrTheirOwnKeys) {
+  const auto spec = sweep::load_sweep(write_sweep("only",
+                                                  "preset: edac/halfcheetah-medium\n"
+                                                  "runs: [{eta: 1}, {preset: sac-n/halfcheetah-medium}]\n"
+                                                  "grid: {train_seed: [0, 1, 2]}\n"));
+  auto labels = [&](const std::vector<std::string>& filters) {
+    std::vector<std::string> out;
+    for (const sweep::Cell& c : sweep::select_cells(spec, filters)) out.push_back(c.label);
+    return out;
+  };
+  EXPECT_EQ(labels({}).size(), 6u);
+  // A resolved key the cells do not set (algorithm comes from the presets), numbers as numbers.
+  EXPECT_EQ(labels({"algorithm=sac-n", "train_seed=2.0"}),
+            std::vector<std::string>{"preset=sac-n/halfcheetah-medium train_seed=2"});
+  // Values of one key are alternatives; different keys must all hold.
+  EXPECT_EQ(labels({"train_seed=0", "train_seed=1", "eta=1.0"}),
+            (std::vector<std::string>{"eta=1 train_seed=0", "eta=1 train_seed=1"}));
+  // The cell's own keys: the preset it names.
+  EXPECT_EQ(labels({"preset=sac-n/halfcheetah-medium"}).size(), 3u);
+  auto error = [&](const std::vector<std::string>& filters) {
+    try {
+      sweep::select_cells(spec, filters);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error({"num_critics=7"}).find("--only num_critics=7 matches no cell of " + spec.path +
+                                          "; its cells have num_critics = 10"),
+            std::string::npos)
+      << error({"num_critics=7"});
+  EXPECT_NE(error({"algorithm=sac-n", "eta=1"}).find("no cell of " + spec.path + " has all of these"), std::string::npos);
+  EXPECT_NE(error({"num_critic=10"}).find("did you mean 'num_critics'?"), std::string::npos);
+  EXPECT_NE(error({"=1"}).find("expected KEY=VALUE"), std::string::npos);
 }
 
 TEST(Sweep, RunIdComesFromTheConfigOnly) {

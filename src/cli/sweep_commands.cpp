@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <set>
 #include <memory>
 
 #include "cli/command.h"
@@ -18,6 +19,7 @@
 #include "io/run_lock.h"
 #include "sweep/local.h"
 #include "sweep/report.h"
+#include "sweep/select.h"
 #include "sweep/slurm.h"
 #include "sweep/status.h"
 #include "train/dataset.h"
@@ -41,7 +43,19 @@ struct SweepArgs {
   std::string file, dir, backend = "local";
   int jobs = 0;
   bool dry_run = false;
+  std::vector<std::string> only;  // KEY=VALUE: the cells to train now (sweep/select.h)
 };
+
+// The manifest's runs that are `cells`: what this command trains or submits.
+sweep::Manifest runs_of(const sweep::Manifest& all, const std::vector<sweep::Cell>& cells) {
+  std::set<std::string> ids;
+  for (const sweep::Cell& cell : cells) ids.insert(cell.id);
+  sweep::Manifest m = all;
+  m.runs.clear();
+  for (const sweep::ManifestRun& run : all.runs)
+    if (ids.count(run.id)) m.runs.push_back(run);
+  return m;
+}
 
 // Machine limits of the local backend: a run's threads and memory must fit this machine.
 void check_local_resources(const sweep::Resources& r) {
@@ -57,20 +71,20 @@ void check_local_resources(const sweep::Resources& r) {
 
 // Each run's estimated memory against what it may use: resources.mem when given, and this
 // machine's memory for the local backend (edac train checks the same when a run starts).
-void check_run_memory(const sweep::SweepSpec& spec, bool local) {
+void check_run_memory(const std::vector<sweep::Cell>& cells, const sweep::Resources& resources, bool local) {
   const double machine = usable_memory_bytes();
-  const double requested = static_cast<double>(spec.resources.mem_mb) * 1024.0 * 1024.0;
+  const double requested = static_cast<double>(resources.mem_mb) * 1024.0 * 1024.0;
   auto gib = [](double bytes) {
     char text[64];
     std::snprintf(text, sizeof text, "%.1f GiB", bytes / (1024.0 * 1024.0 * 1024.0));
     return std::string(text);
   };
-  for (const sweep::Cell& cell : spec.cells) {
+  for (const sweep::Cell& cell : cells) {
     const double needed = train::estimated_memory_bytes(cell.config);
     std::string where = "cell " + std::to_string(cell.index) + " (" + cell.label + ")";
-    if (spec.resources.mem_mb > 0 && needed > requested)
+    if (resources.mem_mb > 0 && needed > requested)
       throw Error(where + " needs about " + gib(needed) + " of memory, more than resources.mem = " +
-                  spec.resources.mem_text + " (raise mem, or lower num_critics, hidden_dim or batch_size)");
+                  resources.mem_text + " (raise mem, or lower num_critics, hidden_dim or batch_size)");
     if (local && needed > machine)
       throw Error(where + " needs about " + gib(needed) + " of memory; this machine has " + gib(machine));
   }
@@ -84,10 +98,11 @@ int run_sweep(const SweepArgs& a) {
   }
   const sweep::SweepSpec spec = sweep::load_sweep(a.file);
   const std::string dir = a.dir.empty() ? sweep::default_sweep_dir(spec) : a.dir;
+  const std::vector<sweep::Cell> selected = sweep::select_cells(spec, a.only);
   // Every dataset is found before anything is written or submitted; a dry run lists the missing.
   std::vector<std::string> missing;  // one line per missing dataset, with its first cell
   std::map<std::string, int> cells_missing;
-  for (const sweep::Cell& cell : spec.cells) {
+  for (const sweep::Cell& cell : selected) {
     try {
       train::resolve_dataset_path(cell.config);
     } catch (const Error& e) {
@@ -96,8 +111,12 @@ int run_sweep(const SweepArgs& a) {
     }
   }
   if (a.dry_run) {
-    std::printf("%s: %zu runs into %s\n", spec.path.c_str(), spec.cells.size(), dir.c_str());
-    for (const sweep::Cell& cell : spec.cells)
+    if (selected.size() == spec.cells.size())
+      std::printf("%s: %zu runs into %s\n", spec.path.c_str(), spec.cells.size(), dir.c_str());
+    else
+      std::printf("%s: %zu of its %zu runs (--only) into %s\n", spec.path.c_str(), selected.size(), spec.cells.size(),
+                  dir.c_str());
+    for (const sweep::Cell& cell : selected)
       std::printf("  %3d  %s  %s\n", cell.index, cell.id.c_str(), cell.label.c_str());
     for (const std::string& m : missing) std::printf("dataset missing (a submission refuses it): %s\n", m.c_str());
     return 0;
@@ -109,12 +128,12 @@ int run_sweep(const SweepArgs& a) {
   }
   if (a.backend == "local") check_local_resources(spec.resources);
   else sweep::check_slurm_resources(spec.resources);
-  check_run_memory(spec, a.backend == "local");
+  check_run_memory(selected, spec.resources, a.backend == "local");
   sweep::check_existing_runs(spec, dir);
   // Slurm: what to submit, and whether sbatch accepts it, before anything is written.
   sweep::SlurmPlan plan;
   if (a.backend == "slurm") {
-    plan = sweep::plan_slurm(sweep::manifest_of(spec, dir), own_executable(), a.jobs);
+    plan = sweep::plan_slurm(runs_of(sweep::manifest_of(spec, dir), selected), own_executable(), a.jobs);
     sweep::test_with_sbatch(plan);
   }
   // One edac sweep per sweep directory at a time, from before its files are rewritten.
@@ -122,7 +141,8 @@ int run_sweep(const SweepArgs& a) {
   fs::create_directories(dir, ec);
   if (ec) throw Error("cannot create sweep directory '" + dir + "': " + ec.message());
   const io::RunDirectoryLock lock(dir);
-  const sweep::Manifest manifest = sweep::write_sweep_dir(spec, dir);
+  // The directory lists every cell, so that status and reports show the ones not selected.
+  const sweep::Manifest manifest = runs_of(sweep::write_sweep_dir(spec, dir), selected);
 
   if (a.backend == "slurm") {
     for (const std::string& line : plan.skipped) say(line);
@@ -235,6 +255,9 @@ void add_sweep_commands(CLI::App& root, Commands& out) {
       ->check(CLI::Range(1, 100000));
   cmd->add_option("--dir", a->dir, "Sweep directory (default runs/<name>)");
   cmd->add_flag("--dry-run", a->dry_run, "Expand and validate every cell, list the runs, write nothing");
+  cmd->add_option("--only", a->only,
+                  "KEY=VALUE (repeatable): train or submit only the cells whose config has it; values of one key are "
+                  "alternatives, different keys must all match. The sweep directory still lists every cell");
   cmd->footer("Re-running the same command resumes interrupted runs and skips finished ones.\n"
               "Ctrl-C (local) checkpoints every run and stops. See docs/sweeps.md.");
 

@@ -114,7 +114,8 @@ struct RunFiles {
 // cannot be built (bf16 on a CPU without it) or fails before then leaves the old results as
 // they were.
 TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string& run_dir,
-                     const io::RunDirectoryLock& lock, bool resuming, bool rewrite_config, const TrainHooks& hooks, const std::function<void()>& replace_old_run = {}) {
+                     const io::RunDirectoryLock& lock, bool resuming, bool rewrite_config, const TrainHooks& hooks,
+                     const std::function<void()>& replace_old_run = {}) {
   const env::EnvSpec spec = env::env_spec(c.env_name);
   const int threads = c.threads > 0 ? c.threads : available_cores();
   const int eval_envs = c.eval_envs > 0 ? c.eval_envs : threads;
