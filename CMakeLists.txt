@@ -174,7 +174,7 @@ add_library(edac_engine STATIC
   src/bench/data_bench.cpp
   src/bench/gemm_bench.cpp
   src/sweep/spec.cpp
-  src/sweep/select.cpp
+  src/sweep/cell_filter.cpp
   src/sweep/sweep_dir.cpp
   src/sweep/local.cpp
   src/sweep/slurm.cpp

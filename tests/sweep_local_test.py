@@ -117,8 +117,9 @@ def check_only(edac, work, spec, reference):
     typo = run([edac, "sweep", spec, "--dir", only, "--only", "algoritm=sac-n"], check=False)
     if typo.returncode != 1 or "did you mean 'algorithm'" not in typo.stdout or os.path.exists(only):
         fail(f"--only with an unknown key was not refused:\n{typo.stdout}")
-    first = run([edac, "sweep", spec, "--jobs", "2", "--dir", only, "--only", "algorithm=sac-n"]).stdout
-    if "2 of 2 runs to train" not in first:
+    # --only before the file takes one value, not the file name.
+    first = run([edac, "sweep", "--only", "algorithm=sac-n", spec, "--jobs", "2", "--dir", only]).stdout
+    if "--only selects 2 of the sweep's 4 runs" not in first or "2 of 2 runs to train" not in first:
         fail("--only algorithm=sac-n did not train 2 runs:\n" + first)
     rows = statuses(edac, only)
     states = sorted((r["state"], i.split("-")[0]) for i, r in rows.items())

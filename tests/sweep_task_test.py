@@ -10,6 +10,7 @@ scontrol as small scripts on PATH, so that what they are asked and answer is kno
 
 Usage: sweep_task_test.py EDAC REPO WORK"""
 import glob
+import json
 import os
 import shutil
 import signal
@@ -91,6 +92,16 @@ resources:
     if r.returncode != 1 or "sbatch failed (exit 1): sbatch: error: Batch job submission failed: fake" not in r.stdout \
             or os.path.exists(os.path.join(sweep_dir, "slurm", "jobs.jsonl")):
         fail("sbatch failing was not a clean error, or a job was recorded:\n" + r.stdout)
+
+    # --only submits the cells it selects; the manifest lists them all.
+    only_dir = os.path.join(work, "only")
+    out = run([edac, "sweep", spec, "--backend", "slurm", "--dir", only_dir, "--only", "train_seed=1"]).stdout
+    tasks = open(os.path.join(only_dir, "slurm", "submit-001.tasks")).read().split()
+    manifest = json.load(open(os.path.join(only_dir, "manifest.json")))
+    if "submitted job array 77: 1 of 1 runs" not in out or len(tasks) != 1 or "seed1" not in tasks[0] or \
+            "#SBATCH --array=0-0\n" not in open(os.path.join(only_dir, "slurm", "submit-001.sh")).read() or \
+            len(manifest["runs"]) != 2:
+        fail(f"--only train_seed=1 did not submit only that run ({tasks}) with every run in the manifest:\n{out}")
 
     out = run([edac, "sweep", spec, "--backend", "slurm", "--dir", sweep_dir]).stdout
     if "submitted job array 77: 2 of 2 runs" not in out:

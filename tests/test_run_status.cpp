@@ -142,6 +142,17 @@ TEST(RunStatus, DamagedFilesMakeTheRunUnreadableWithTheReason) {
     EXPECT_EQ(s.state, train::RunState::unreadable);
     EXPECT_NE(s.reason.find("summary.json"), std::string::npos) << s.reason;
   }
+  {
+    // A status no edac writes (a reader's own states among them) is not taken for one.
+    for (const std::string status : {"paused", "not started", "unreadable", "Finished"}) {
+      const RunDir run("odd_status");
+      run.epochs(4, 0.0);
+      run.summary(status, 400);
+      const train::RunStatus s = train::read_run_status(run.dir);
+      EXPECT_EQ(s.state, train::RunState::unreadable) << status;
+      EXPECT_NE(s.reason.find("unknown status '" + status + "'"), std::string::npos) << s.reason;
+    }
+  }
 }
 
 TEST(RunStatus, JsonlRowsAreReadAgainOnlyWhereTheFileChanged) {

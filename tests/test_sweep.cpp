@@ -7,7 +7,7 @@
 #include <fstream>
 
 #include "core/error.h"
-#include "sweep/select.h"
+#include "sweep/cell_filter.h"
 #include "sweep/slurm.h"
 #include "sweep/spec.h"
 #include "train/config.h"
@@ -58,8 +58,12 @@ TEST(Sweep, OnlySelectsCellsByTheirResolvedConfigOrTheirOwnKeys) {
   // Values of one key are alternatives; different keys must all hold.
   EXPECT_EQ(labels({"train_seed=0", "train_seed=1", "eta=1.0"}),
             (std::vector<std::string>{"eta=1 train_seed=0", "eta=1 train_seed=1"}));
-  // The cell's own keys: the preset it names.
+  // The preset a cell was resolved from, its own or the sweep's.
   EXPECT_EQ(labels({"preset=sac-n/halfcheetah-medium"}).size(), 3u);
+  EXPECT_EQ(labels({"preset=edac/halfcheetah-medium"}),
+            (std::vector<std::string>{"eta=1 train_seed=0", "eta=1 train_seed=1", "eta=1 train_seed=2"}));
+  // Booleans by value; a key no cell sets, as config.yaml has it.
+  EXPECT_EQ(labels({"normalize=no"}).size(), 6u);
   auto error = [&](const std::vector<std::string>& filters) {
     try {
       sweep::select_cells(spec, filters);
@@ -73,6 +77,9 @@ TEST(Sweep, OnlySelectsCellsByTheirResolvedConfigOrTheirOwnKeys) {
             std::string::npos)
       << error({"num_critics=7"});
   EXPECT_NE(error({"algorithm=sac-n", "eta=1"}).find("no cell of " + spec.path + " has all of these"), std::string::npos);
+  // A mistyped alternative beside a right one is refused, not dropped.
+  EXPECT_NE(error({"train_seed=0", "train_seed=11"}).find("--only train_seed=11 matches no cell"), std::string::npos)
+      << error({"train_seed=0", "train_seed=11"});
   EXPECT_NE(error({"num_critic=10"}).find("did you mean 'num_critics'?"), std::string::npos);
   EXPECT_NE(error({"=1"}).find("expected KEY=VALUE"), std::string::npos);
 }

@@ -19,7 +19,7 @@
 #include "io/run_lock.h"
 #include "sweep/local.h"
 #include "sweep/report.h"
-#include "sweep/select.h"
+#include "sweep/cell_filter.h"
 #include "sweep/slurm.h"
 #include "sweep/status.h"
 #include "train/dataset.h"
@@ -143,6 +143,9 @@ int run_sweep(const SweepArgs& a) {
   const io::RunDirectoryLock lock(dir);
   // The directory lists every cell, so that status and reports show the ones not selected.
   const sweep::Manifest manifest = runs_of(sweep::write_sweep_dir(spec, dir), selected);
+  if (selected.size() < spec.cells.size())
+    say("edac sweep: --only selects " + std::to_string(selected.size()) + " of the sweep's " +
+        std::to_string(spec.cells.size()) + " runs; the others stay as they are (edac sweep status " + manifest.dir + ")");
 
   if (a.backend == "slurm") {
     for (const std::string& line : plan.skipped) say(line);
@@ -257,7 +260,8 @@ void add_sweep_commands(CLI::App& root, Commands& out) {
   cmd->add_flag("--dry-run", a->dry_run, "Expand and validate every cell, list the runs, write nothing");
   cmd->add_option("--only", a->only,
                   "KEY=VALUE (repeatable): train or submit only the cells whose config has it; values of one key are "
-                  "alternatives, different keys must all match. The sweep directory still lists every cell");
+                  "alternatives, different keys must all match. The sweep directory still lists every cell")
+      ->allow_extra_args(false);  // one value each, so that `--only K=V FILE` leaves FILE alone
   cmd->footer("Re-running the same command resumes interrupted runs and skips finished ones.\n"
               "Ctrl-C (local) checkpoints every run and stops. See docs/sweeps.md.");
 

@@ -215,6 +215,8 @@ Cell resolve_cell(int index, const Entry& keys, const std::string& base_preset, 
 
   std::string name = "cell " + std::to_string(index);
   if (!cell.label.empty()) name += " (" + cell.label + ")";
+  cell.preset = sources.preset;
+  cell.config_file = sources.config_file;
   try {
     train::ResolvedConfig resolved = train::resolve_new_run(sources);
     cell.config = resolved.config;

@@ -39,6 +39,7 @@ struct Cell {
   std::string label;               // "algorithm=edac num_critics=5 train_seed=0"
   std::string id;                  // "edac-halfcheetah-medium-seed0-1a2b3c4d": from the config only
   std::string fingerprint;         // train::config_fingerprint of the resolved config
+  std::string preset, config_file;  // the preset and config file it was resolved from (its own or the base's)
   train::TrainConfig config;       // resolved and validated; run_dir not yet set
 };
 

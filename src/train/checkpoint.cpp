@@ -149,7 +149,12 @@ std::string load_checkpoint(const std::string& path, algo::Learner& learner, Run
   std::string note = check_checkpoint_config(f, path, c);
   if (f.meta("dataset_fingerprint") != data.fingerprint)
     throw Error(path + ": trained on a different dataset (fingerprint " + f.meta("dataset_fingerprint") + ", " +
-                data.path + " gives " + data.fingerprint + ")");
+                data.path + " gives " + data.fingerprint + ")" +
+                (c.normalize_reward ? std::string("; with normalize_reward the reward scale is part of the data, and "
+                                                  "edac builds from 2026-12-23 on take CORL's segment range "
+                                                  "(docs/algorithms.md#cql): a run started before resumes with the "
+                                                  "build that started it, or starts again")
+                                    : std::string()));
   io::load_fields(f.file(), path, "learner", [&](StateVisitor& v) { learner.visit_state(v); });
   long long updates = 0;
   io::load_fields(f.file(), path, "run", [&](StateVisitor& v) {

@@ -457,6 +457,14 @@ void validate(const TrainConfig& c, const ConfigOrigins& origins) {
         "must be auto, bar, lines or none");
 }
 
+std::map<std::string, std::string> config_value_texts(const std::string& yaml_text) {
+  std::map<std::string, std::string> values;
+  for (const auto& entry : YAML::Load(yaml_text))
+    if (entry.second.IsScalar()) values[entry.first.as<std::string>()] = entry.second.Scalar();
+    else if (entry.second.IsNull()) values[entry.first.as<std::string>()] = "null";
+  return values;
+}
+
 std::string to_yaml(const TrainConfig& c, bool only_keys_read) {
   std::ostringstream os;
   os << "# edac train: the resolved config of this run (edac train --config this_file runs it again)\n";

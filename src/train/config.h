@@ -106,6 +106,10 @@ void validate(const TrainConfig& config, const ConfigOrigins& origins = {});
 // --print-config shows; a run's config.yaml keeps every key, as its fingerprint does).
 std::string to_yaml(const TrainConfig& config, bool only_keys_read = false);
 
+// Each key of a config.yaml text and its value as that text spells it (null as "null"): the
+// values reports group runs by and `edac sweep --only` matches. Throws YAML::Exception on bad text.
+std::map<std::string, std::string> config_value_texts(const std::string& yaml_text);
+
 // Whether `--resume` may change key `name` (a canonical key name): exactly the keys the
 // fingerprint leaves out (threads, eval_envs, progress, keep_checkpoints, num_epochs to extend a
 // run, dataset and data_dir for the same data moved), but run_dir, which is the run's own.

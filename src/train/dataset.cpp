@@ -2,11 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 
 #include "core/error.h"
+#include "core/number_text.h"
 #include "core/text.h"
 #include "data/d4rl.h"
 #include "data/dataset.h"
@@ -16,12 +16,6 @@ namespace edac::train {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string shortest(double v) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%g", v);
-  return text;
-}
 
 std::string home_dir() {
   const char* home = std::getenv("HOME");
@@ -95,7 +89,7 @@ PreparedData prepare_data(const TrainConfig& c, const env::EnvSpec& spec) {
       throw Error(p.path + ": normalize_reward needs segments (CORL's: up to a terminal or " +
                   std::to_string(spec.max_episode_steps) + " rows) of different returns; this data has " +
                   std::to_string(stats.episodes) + (stats.episodes == 1 ? " segment" : " segments") +
-                  (stats.episodes > 1 ? ", all of return " + shortest(stats.min) : std::string()));
+                  (stats.episodes > 1 ? ", all of return " + format_number(stats.min) : std::string()));
     const double scale = spec.max_episode_steps / range;
     for (auto& r : t.rewards) r = static_cast<float>(r * scale * c.reward_scale + c.reward_bias);
   }

@@ -116,10 +116,10 @@ double number_at(const nlohmann::json& j, const char* key) {
 void read_config(const fs::path& dir, RunStatus& s) {
   std::vector<std::string> notes;
   apply_yaml_file(s.config, (dir / "config.yaml").string(), notes);
-  const YAML::Node root = YAML::LoadFile((dir / "config.yaml").string());
-  for (const auto& entry : root)
-    if (entry.second.IsScalar()) s.config_values[entry.first.as<std::string>()] = entry.second.Scalar();
-    else if (entry.second.IsNull()) s.config_values[entry.first.as<std::string>()] = "null";
+  std::ifstream in(dir / "config.yaml", std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  s.config_values = config_value_texts(text.str());
   s.updates_planned = static_cast<long long>(s.config.num_epochs) * s.config.num_updates_on_epoch;
 }
 

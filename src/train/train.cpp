@@ -160,11 +160,13 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
   // update has shown the checkpoint fits the learner, so a refused resume changes nothing.
   std::optional<RunFiles> files;
   auto open_files = [&]() -> RunFiles& {
-    // Every write into the run directory comes through here: none goes to a directory that is
-    // no longer the one locked, where it would mix this run's files with another's.
+    // Called before each epoch's rows and checkpoints, and before the checkpoint of a stop: no
+    // epoch's files go to a directory that is no longer the one locked, where they would mix
+    // with another run's.
     if (!lock.guards_its_path())
-      throw Error(run_dir + " was removed, moved or replaced while this run trained (its .lock is not the file this "
-                            "process locked); the run stopped without writing there");
+      throw Error(run_dir + " was removed, moved or replaced while this run trained, or the working directory "
+                            "changed under a relative run_dir (its .lock is not the file this process locked); the "
+                            "run stopped without writing there");
     if (!files) {
       if (!resuming) {
         io::write_file_atomically((dir / "config.yaml").string(), to_yaml(c));

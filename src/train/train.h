@@ -24,7 +24,7 @@ namespace edac::train {
 
 struct TrainResult {
   std::string run_dir;
-  RunState status = RunState::finished;  // finished or interrupted
+  RunState status = RunState::finished;  // finished or interrupted (running: a sweep task found it running elsewhere)
   long long updates = 0;
   int epochs = 0;
   double last_score = 0, last_return = 0;  // the final evaluation (NaN if none yet)
