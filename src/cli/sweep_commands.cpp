@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
-#include <set>
 #include <memory>
+#include <set>
 
 #include "cli/command.h"
 #include "cli/stop_signals.h"
@@ -17,9 +17,9 @@
 #include "core/memory_limit.h"
 #include "core/thread_pool.h"
 #include "io/run_lock.h"
+#include "sweep/cell_filter.h"
 #include "sweep/local.h"
 #include "sweep/report.h"
-#include "sweep/cell_filter.h"
 #include "sweep/slurm.h"
 #include "sweep/status.h"
 #include "train/dataset.h"
@@ -43,7 +43,7 @@ struct SweepArgs {
   std::string file, dir, backend = "local";
   int jobs = 0;
   bool dry_run = false;
-  std::vector<std::string> only;  // KEY=VALUE: the cells to train now (sweep/select.h)
+  std::vector<std::string> only;  // KEY=VALUE: the cells to train now (sweep/cell_filter.h)
 };
 
 // The manifest's runs that are `cells`: what this command trains or submits.

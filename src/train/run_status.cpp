@@ -114,11 +114,14 @@ double number_at(const nlohmann::json& j, const char* key) {
 }
 
 void read_config(const fs::path& dir, RunStatus& s) {
-  std::vector<std::string> notes;
-  apply_yaml_file(s.config, (dir / "config.yaml").string(), notes);
-  std::ifstream in(dir / "config.yaml", std::ios::binary);
+  // Read once: the config and each key's text come from the same bytes.
+  const std::string path = (dir / "config.yaml").string();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read config file '" + path + "'");
   std::ostringstream text;
   text << in.rdbuf();
+  std::vector<std::string> notes;
+  apply_yaml(s.config, text.str(), path, notes);
   s.config_values = config_value_texts(text.str());
   s.updates_planned = static_cast<long long>(s.config.num_epochs) * s.config.num_updates_on_epoch;
 }
