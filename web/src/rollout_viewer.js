@@ -46,6 +46,7 @@ export function startRolloutViewer(getRuns) {
   // so the robot moves in real time at any screen rate (the hopper's 125 steps per second are
   // more than a 60 Hz screen's frames: some steps are not drawn).
   let rollout = null, t = 0, playing = false, startedAt = 0, startedStep = 0, scrub = null, play = null;
+  let frameRequest = 0;  // the pending animation frame, so that one clock drives the robot at a time
 
   function draw() {
     if (!rollout) return;
@@ -64,13 +65,16 @@ export function startRolloutViewer(getRuns) {
 
   function tick(now) {
     if (!playing || !rollout) return;
-    const step = (startedStep + Math.floor((now - startedAt) / (rollout.dt * 1000))) % rollout.frames.length;
+    // A frame's timestamp is when the frame began, which can be a little before the click that
+    // started play: time before startedAt counts as none, or step 0 would go to −1.
+    const elapsed = Math.max(0, now - startedAt);
+    const step = (startedStep + Math.floor(elapsed / (rollout.dt * 1000))) % rollout.frames.length;
     if (step !== t) {
       t = step;
       scrub.value = t;
       draw();
     }
-    requestAnimationFrame(tick);
+    frameRequest = requestAnimationFrame(tick);
   }
 
   async function load(runId, checkpoint, seed) {
@@ -84,6 +88,8 @@ export function startRolloutViewer(getRuns) {
     }
     rollout = body;
     t = 0;
+    playing = false;  // a new episode starts paused, at its first step
+    cancelAnimationFrame(frameRequest);
     scrub = Inputs.range([0, rollout.frames.length - 1], {label: "step", step: 1, value: 0});
     scrub.id = "rollout-scrub";
     scrub.addEventListener("input", () => {
@@ -94,10 +100,11 @@ export function startRolloutViewer(getRuns) {
     });
     play = Inputs.button([["play / pause", () => {
       playing = !playing;
+      cancelAnimationFrame(frameRequest);
       if (playing) {
         startedAt = performance.now();
         startedStep = t;
-        requestAnimationFrame(tick);
+        frameRequest = requestAnimationFrame(tick);
       }
     }]]);
     play.id = "rollout-play";
