@@ -8,6 +8,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "core/data_file.h"
 #include "core/error.h"
@@ -18,6 +19,7 @@
 #include "nn/actor.h"
 #include "collect/collect.h"
 #include "policy/actor_file.h"
+#include "io/run_lock.h"
 #include "io/safetensors.h"
 #include "helpers.h"
 
@@ -341,6 +343,22 @@ TEST(CollectTrain, OverwriteLeavesNothingOfTheOldRun) {
   EXPECT_EQ(data::read_d4rl((dir / "buffer.hdf5").string()).rows, 1000);
 }
 
+// A collect run whose directory is removed and made anew under it (by hand, or by another job's
+// cleanup) stops at its next write and leaves nothing in the new directory.
+TEST(CollectTrain, StopsWhenItsDirectoryIsReplaced) {
+  const auto dir = fresh_dir("replaced");
+  const std::string error = error_of([&] {
+    collect::collect_train(tiny_train(dir, 1), extreme_targets(), [&](const collect::CheckpointRecord& rec) {
+      if (rec.step != 1000) return;
+      fs::remove_all(dir);
+      fs::create_directories(dir);
+    });
+  });
+  EXPECT_NE(error.find(dir.string() + " was removed, moved or replaced while this run worked in it"), std::string::npos)
+      << error;
+  EXPECT_TRUE(fs::is_empty(dir));
+}
+
 TEST(SelectPolicies, ChoosesByTheReturnOfTheDataEachCheckpointMakes) {
   const auto dir = fresh_dir("select");
   collect::collect_train(tiny_train(dir, 2), extreme_targets());
@@ -398,6 +416,20 @@ TEST(SelectPolicies, ChoosesByTheReturnOfTheDataEachCheckpointMakes) {
   // The same choice on one thread.
   o.threads = 1;
   EXPECT_EQ(collect::select_policies(o).medium.chosen.mean_return, met.medium.chosen.mean_return);
+  // Not beside another process on the run (a collect train resuming it, another select): the
+  // choice it wrote stays as it is.
+  const auto text_of = [](const fs::path& path) {
+    std::ifstream in(path);
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+  };
+  const std::string chosen = text_of(dir / "selection.json");
+  {
+    const io::RunDirectoryLock other(dir.string());
+    EXPECT_NE(error_of([&] { collect::select_policies(o); }).find(" is in use by another edac process"), std::string::npos);
+  }
+  EXPECT_EQ(text_of(dir / "selection.json"), chosen);
 }
 
 }  // namespace

@@ -133,7 +133,7 @@ TEST(LearnerRegistry, AToyLearnerRegisteredInOnePlaceTrainsAndResumesThroughEdac
     fs::create_directories(replaced.run_dir);
   };
   const std::string error = testing::error_of([&] { train::train(replaced, false, hooks); });
-  EXPECT_NE(error.find(replaced.run_dir + " was removed, moved or replaced while this run trained"), std::string::npos)
+  EXPECT_NE(error.find(replaced.run_dir + " was removed, moved or replaced while this run worked in it"), std::string::npos)
       << error;
   EXPECT_TRUE(fs::is_empty(replaced.run_dir));
   fs::remove_all(dir);

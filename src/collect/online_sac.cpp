@@ -192,8 +192,9 @@ class OnlineBehaviour final : public env::Policy {
 // The training loop from state `s` (a fresh one: step 0) to options.steps, or to the first
 // episode end after `stop_requested` says so.
 CollectTrainResult run_collect(const CollectTrainOptions& o, const SelectTargets& targets, const fs::path& dir,
-                               algo::SacNLearner& learner, data::DatasetBuilder& buffer, CollectState& s,
-                               int threads, const std::function<void(const CheckpointRecord&)>& progress,
+                               const io::RunDirectoryLock& lock, algo::SacNLearner& learner,
+                               data::DatasetBuilder& buffer, CollectState& s, int threads,
+                               const std::function<void(const CheckpointRecord&)>& progress,
                                const std::function<bool()>& stop_requested) {
   auto e = env::make_env(o.env);
   const env::EnvSpec spec = e->spec();
@@ -236,6 +237,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, const SelectTargets
       meta["eval_return"] = std::to_string(eval.mean_return);
       meta["eval_normalized_score"] = std::to_string(eval.mean_normalized_score);
       meta["eval_episodes"] = std::to_string(o.eval_episodes);
+      lock.require_guards_its_path();
       policy::save_actor(rec.file, snapshot, meta);
       result.checkpoints.push_back(rec);
       log << nlohmann::json{{"step", step}, {"eval_return", eval.mean_return},
@@ -253,6 +255,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, const SelectTargets
     if (episode_ended) {
       stop = stop_asked;
       if (step >= next_state_step || stop) {
+        lock.require_guards_its_path();
         s.step = step;
         save_state(dir, o, learner, buffer, s, seconds_so_far());
         next_state_step = (step / o.state_every + 1) * o.state_every;
@@ -273,6 +276,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, const SelectTargets
   result.steps_done = o.steps;
   result.seconds = seconds_so_far();
 
+  lock.require_guards_its_path();
   data::D4rlDataset full = buffer.dataset();
   full.metadata = base_metadata(spec.name, "full-replay", o.seed);
   full.metadata["algorithm"] = "SAC";
@@ -289,7 +293,7 @@ CollectTrainResult run_collect(const CollectTrainOptions& o, const SelectTargets
   select.targets = targets;
   select.threads = threads;
   select.dataset_rows = o.select_dataset_rows;
-  result.selection = select_and_summarize(select, summary);
+  result.selection = select_and_summarize(select, summary, lock);
   return result;
 }
 
@@ -377,7 +381,7 @@ CollectTrainResult collect_train(const CollectTrainOptions& o, const SelectTarge
   s.sampler = Rng(o.seed, "sampling");
   s.random = Rng(o.seed, "random_actions");
   s.noise = Rng(o.seed, "behaviour_noise");
-  return run_collect(o, targets, dir, learner, buffer, s, threads, progress, stop_requested);
+  return run_collect(o, targets, dir, lock, learner, buffer, s, threads, progress, stop_requested);
 }
 
 CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t steps, int threads_option,
@@ -497,7 +501,7 @@ CollectTrainResult resume_collect_train(const std::string& run_dir, std::int64_t
   }
   fs::remove(dir / "medium.safetensors");
   fs::remove(dir / "expert.safetensors");
-  return run_collect(o, targets, dir, learner, buffer, s, threads, progress, stop_requested);
+  return run_collect(o, targets, dir, lock, learner, buffer, s, threads, progress, stop_requested);
 }
 
 }  // namespace edac::collect

@@ -10,6 +10,7 @@
 
 #include "data/transitions.h"
 #include "env/rollout.h"
+#include "io/run_lock.h"
 
 namespace edac::collect {
 
@@ -30,10 +31,11 @@ nlohmann::json read_summary(const std::filesystem::path& run);
 
 // select_policies with the run's summary given, which it writes as collect.json with the
 // chosen steps: collect train's last step, so that a run killed while choosing has no
-// collect.json yet and resumes (and chooses) again.
+// collect.json yet and resumes (and chooses) again. `lock` is the run directory's, held by the
+// caller; it is checked again before the choice is written (the estimates take minutes).
 struct SelectOptions;
 struct Selection;
-Selection select_and_summarize(const SelectOptions& options, nlohmann::json summary,
+Selection select_and_summarize(const SelectOptions& options, nlohmann::json summary, const io::RunDirectoryLock& lock,
                                const std::function<void(const std::string&)>& progress = {});
 
 }  // namespace edac::collect

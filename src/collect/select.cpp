@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <utility>
 
 #include "collect/collect.h"
 #include "collect/rows.h"
@@ -127,10 +128,12 @@ void write_choice(const fs::path& dir, const std::string& kind, const PolicyChoi
 }  // namespace
 
 Selection select_policies(const SelectOptions& o, const std::function<void(const std::string&)>& progress) {
-  return select_and_summarize(o, read_summary(o.run_dir), progress);
+  nlohmann::json summary = read_summary(o.run_dir);  // first: it names a directory that is not a finished run
+  const io::RunDirectoryLock lock(o.run_dir);         // not beside a collect train or another select of this run
+  return select_and_summarize(o, std::move(summary), lock, progress);
 }
 
-Selection select_and_summarize(const SelectOptions& o, nlohmann::json summary,
+Selection select_and_summarize(const SelectOptions& o, nlohmann::json summary, const io::RunDirectoryLock& lock,
                                const std::function<void(const std::string&)>& progress) {
   require(o.episodes >= 1 && o.finalists >= 1 && o.dataset_rows >= 2,
           "--episodes and --finalists must be at least 1, --dataset-rows at least 2");
@@ -186,6 +189,7 @@ Selection select_and_summarize(const SelectOptions& o, nlohmann::json summary,
   announce("expert", expert_target);
   s.expert = choose(all, expert_target, kExpertTolerance, spec, o, threads, 0, final_estimates, progress);
 
+  lock.require_guards_its_path();
   write_choice(dir, "medium", s.medium);
   write_choice(dir, "expert", s.expert);
   nlohmann::json table = nlohmann::json::array();

@@ -18,7 +18,8 @@
 
 namespace edac::io {
 
-RunDirectoryLock::RunDirectoryLock(const std::string& dir) : path_((std::filesystem::path(dir) / ".lock").string()) {
+RunDirectoryLock::RunDirectoryLock(const std::string& dir)
+    : dir_(dir), path_((std::filesystem::path(dir) / ".lock").string()) {
   const std::string& path = path_;
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw Error("cannot open '" + path + "': " + std::strerror(errno));
@@ -58,6 +59,13 @@ bool RunDirectoryLock::guards_its_path() const {
   struct stat held {}, now {};
   if (::fstat(fd_, &held) != 0 || ::stat(path_.c_str(), &now) != 0) return false;
   return held.st_dev == now.st_dev && held.st_ino == now.st_ino;
+}
+
+void RunDirectoryLock::require_guards_its_path() const {
+  if (!guards_its_path())
+    throw Error(dir_ + " was removed, moved or replaced while this run worked in it, or the working directory "
+                       "changed under a relative path (its .lock is not the file this process locked); the run "
+                       "stopped without writing there");
 }
 
 int run_lock_holder(const std::string& dir) {

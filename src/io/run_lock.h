@@ -20,9 +20,12 @@ class RunDirectoryLock {
   // Whether DIR/.lock is still the file this lock holds. A directory removed, moved or made
   // anew under a running run no longer is: the flock guards a file, not a path.
   bool guards_its_path() const;
+  // Throws edac::Error naming DIR unless guards_its_path(): called before each batch of a run's
+  // writes, so none goes to a directory that another run may now own.
+  void require_guards_its_path() const;
 
  private:
-  std::string path_;
+  std::string dir_, path_;
   int fd_ = -1;
 };
 

@@ -163,10 +163,7 @@ TrainResult run_loop(const TrainConfig& c, PreparedData data, const std::string&
     // Called before each epoch's rows and checkpoints, and before the checkpoint of a stop: no
     // epoch's files go to a directory that is no longer the one locked, where they would mix
     // with another run's.
-    if (!lock.guards_its_path())
-      throw Error(run_dir + " was removed, moved or replaced while this run trained, or the working directory "
-                            "changed under a relative run_dir (its .lock is not the file this process locked); the "
-                            "run stopped without writing there");
+    lock.require_guards_its_path();
     if (!files) {
       if (!resuming) {
         io::write_file_atomically((dir / "config.yaml").string(), to_yaml(c));
