@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Writes a small D4RL-style file with h5py, as D4RL's collection scripts do (gzip, bools,
-float32, byte-string metadata), for the command-line tests. Rows: 3 episodes of hopper shape:
-a terminal at row 9, a timeout at row 19, then 5 rows of a partial episode."""
+float32, byte-string and int32 metadata, a behaviour-policy layer), for the command-line and
+Python tests. Rows: 3 episodes of hopper shape: a terminal at row 9, a timeout at row 19, then
+5 rows of a partial episode."""
 import sys
 
 import h5py
@@ -26,3 +27,7 @@ with h5py.File(path, "w") as f:
     f.create_dataset("infos/action_log_probs", data=np.zeros(n, dtype=np.float32), compression="gzip")
     f["metadata/algorithm"] = np.bytes_("SAC")
     f["metadata/iteration"] = np.int32(7)
+    # A behaviour policy's layer, as D4RL's medium and expert files hold one (PyTorch (out, in)).
+    f.create_dataset("metadata/policy/fc0/weight", data=np.arange(22, dtype=np.float32).reshape(2, 11) / 8,
+                     compression="gzip")
+    f["metadata/policy/nonlinearity"] = np.bytes_("relu")

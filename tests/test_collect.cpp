@@ -231,8 +231,42 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   collect::collect_dataset(o);
   const auto medium = data::read_d4rl(o.out);
   EXPECT_EQ(medium.rows, 1500);
-  EXPECT_EQ(medium.metadata.at("policy"), "medium.safetensors");
+  EXPECT_EQ(medium.metadata.at("policy_file"), "medium.safetensors");
   EXPECT_NO_THROW(data::validate(medium, data::ExpectedDims{11, 3, 6, 6}));
+  // The behaviour policy is in the file as D4RL holds its own: rlkit's layer names, (out, in)
+  // weights. Run as rlkit runs it, tanh(last_fc(relu(fc1(relu(fc0(s)))))), it acts as the actor file.
+  {
+    const auto& m = medium.metadata_arrays;
+    ASSERT_EQ(m.at("policy/fc0/weight").shape, (std::vector<std::uint64_t>{32, 11}));
+    ASSERT_EQ(m.at("policy/fc1/weight").shape, (std::vector<std::uint64_t>{32, 32}));
+    ASSERT_EQ(m.at("policy/last_fc/weight").shape, (std::vector<std::uint64_t>{3, 32}));
+    ASSERT_EQ(m.at("policy/last_fc_log_std/bias").shape, (std::vector<std::uint64_t>{3}));
+    EXPECT_EQ(medium.metadata.at("policy/nonlinearity"), "relu");
+    EXPECT_EQ(medium.metadata.at("policy/output_distribution"), "tanh_gaussian");
+    EXPECT_EQ(medium.metadata.at("policy/log_std_min"), "-5");
+    std::map<std::string, std::string> actor_meta;
+    const auto actor = policy::load_actor((run_dir / "medium.safetensors").string(), &actor_meta);
+    EXPECT_EQ(medium.metadata.at("iteration"), std::to_string(std::stoll(actor_meta.at("steps")) / 1000));
+    auto layer = [&](const std::string& name, const std::vector<double>& x, bool relu) {
+      const auto& w = m.at("policy/" + name + "/weight");
+      const auto& b = m.at("policy/" + name + "/bias");
+      std::vector<double> y(w.shape[0]);
+      for (std::size_t j = 0; j < w.shape[0]; ++j) {
+        double sum = b.values[j];
+        for (std::size_t i = 0; i < w.shape[1]; ++i) sum += w.values[j * w.shape[1] + i] * x[i];
+        y[j] = relu ? std::max(sum, 0.0) : sum;
+      }
+      return y;
+    };
+    nn::ActorWorkspace<float> ws(actor, 1);
+    for (std::int64_t row = 0; row < 20; ++row) {
+      const float* obs = medium.observations.data() + row * 11;
+      const auto mean = layer("last_fc", layer("fc1", layer("fc0", std::vector<double>(obs, obs + 11), true), true), false);
+      float action[3];
+      nn::actor_deterministic(actor, 1, obs, ws, action);
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(std::tanh(mean[k]), action[k], 1e-5) << "row " << row << ", action " << k;
+    }
+  }
   // Hopper terminates: terminal rows are unhealthy states, and never also timeouts.
   std::int64_t terminals = 0;
   for (std::int64_t i = 0; i < medium.rows; ++i) {
@@ -323,7 +357,7 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   o.expert_policy.clear();
   o.out = (dir / "x.hdf5").string();
   collect::collect_dataset(o);
-  EXPECT_EQ(data::read_d4rl(o.out).metadata.at("policy"), "expert.safetensors");
+  EXPECT_EQ(data::read_d4rl(o.out).metadata.at("policy_file"), "expert.safetensors");
   o.kind = "superb";
   EXPECT_THROW(collect::collect_dataset(o), Error);
 }

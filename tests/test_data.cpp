@@ -8,11 +8,13 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <map>
 
 #include "core/error.h"
 #include "core/rng.h"
 #include "data/d4rl.h"
 #include "data/transitions.h"
+#include "helpers.h"
 
 namespace edac {
 namespace {
@@ -385,10 +387,66 @@ TEST(D4rl, TruncatedAndBitFlippedFilesNeverCrashOrReturnGarbage) {
   EXPECT_GT(errors, 20) << "most flips land in checksummed data chunks";
 }
 
+// D4RL's medium and expert files keep their behaviour policy as numeric datasets under
+// metadata/ (metadata/policy/fc0/weight, …, and metadata/iteration as an int32).
+void add_policy_group(data::D4rlDataset& d) {
+  using Type = data::MetadataArray::Type;
+  d.metadata["policy/nonlinearity"] = "relu";
+  d.metadata_arrays["iteration"] = {Type::int32, {}, {200}};
+  d.metadata_arrays["policy/fc0/weight"] = {Type::float32, {2, 3}, {1, 2, 3, 4, 5, 6.5}};
+  d.metadata_arrays["policy/fc0/bias"] = {Type::float32, {2}, {-0.25, 0.125}};
+}
+
+TEST(D4rl, MetadataArraysAreWrittenAsD4rlsPolicyGroupAndReadBack) {
+  const auto path = (temp_dir() / "policy_group.hdf5").string();
+  auto d = random_dataset(300, 2);
+  add_policy_group(d);
+  data::write_d4rl(path, d);
+  const auto r = data::read_d4rl(path);
+  EXPECT_EQ(r.metadata.at("policy/nonlinearity"), "relu");
+  EXPECT_EQ(r.metadata.at("iteration"), "200");  // a scalar: text, as every metadata scalar
+  const auto& w = r.metadata_arrays.at("policy/fc0/weight");
+  EXPECT_EQ(w.shape, (std::vector<std::uint64_t>{2, 3}));
+  EXPECT_EQ(w.values, (std::vector<double>{1, 2, 3, 4, 5, 6.5}));
+  EXPECT_EQ(r.metadata_arrays.at("policy/fc0/bias").values, (std::vector<double>{-0.25, 0.125}));
+  std::map<std::string, std::string> dtypes;
+  for (const auto& a : r.arrays) dtypes[a.key] = a.dtype;
+  EXPECT_EQ(dtypes.at("metadata/iteration"), "int32");
+  EXPECT_EQ(dtypes.at("metadata/policy/fc0/weight"), "float32");
+
+  // What cannot be written is refused before anything is, and the file there stays as it was.
+  const auto before = fs::last_write_time(path);
+  auto refused = [&](data::D4rlDataset bad) { return testing::error_of([&] { data::write_d4rl(path, bad); }); };
+  auto inside = d;
+  inside.metadata["policy"] = "medium.safetensors";
+  EXPECT_NE(refused(inside).find("metadata/policy is a dataset, so metadata/policy/fc0/bias cannot be written inside it"),
+            std::string::npos)
+      << refused(inside);
+  auto twice = d;
+  twice.metadata["iteration"] = "200";
+  EXPECT_NE(refused(twice).find("metadata/iteration is given twice"), std::string::npos);
+  auto short_values = d;
+  short_values.metadata_arrays["policy/fc0/weight"].values.pop_back();
+  EXPECT_NE(refused(short_values).find("metadata/policy/fc0/weight holds 5 values, its shape 6"), std::string::npos);
+  auto not_finite = d;
+  not_finite.metadata_arrays["policy/fc0/bias"].values[1] = std::nan("");
+  EXPECT_NE(refused(not_finite).find("metadata/policy/fc0/bias holds nan, which is not a finite float32"),
+            std::string::npos);
+  auto empty = d;
+  empty.metadata_arrays["policy/fc0/bias"] = {data::MetadataArray::Type::float32, {0}, {}};
+  EXPECT_NE(refused(empty).find("metadata/policy/fc0/bias has an empty dimension"), std::string::npos);
+  auto fraction = d;
+  fraction.metadata_arrays["iteration"].values[0] = 2.5;
+  EXPECT_NE(refused(fraction).find("metadata/iteration holds 2.5"), std::string::npos) << refused(fraction);
+  EXPECT_EQ(fs::last_write_time(path), before);
+  EXPECT_EQ(data::read_d4rl(path).metadata_arrays.at("policy/fc0/weight").values, w.values);
+}
+
 TEST(D4rl, H5pyReadsOurFiles) {
   if (std::system("/usr/bin/python3 -c 'import h5py' 2>/dev/null") != 0) GTEST_SKIP() << "python3-h5py not installed";
   const auto path = (temp_dir() / "check.hdf5").string();
-  const auto d = random_dataset(1200, 4);
+  auto d = random_dataset(1200, 4);
+  add_policy_group(d);
   data::write_d4rl(path, d);
   const std::string script =
       "import h5py, numpy as np, sys\n"
@@ -400,6 +458,10 @@ TEST(D4rl, H5pyReadsOurFiles) {
       "assert int(f['terminals'][:].sum()) == " + std::to_string([&] { int s = 0; for (auto t : d.terminals) s += t; return s; }()) + "\n"
       "assert f['infos/qpos'].shape == (1200, 6) and f['infos/action_log_probs'].shape == (1200,)\n"
       "assert f['metadata/kind'][()] == b'medium'\n"
+      "assert f['metadata/iteration'][()] == 200 and f['metadata/iteration'].dtype == np.int32\n"
+      "assert f['metadata/policy/fc0/weight'].dtype == np.float32\n"
+      "assert (f['metadata/policy/fc0/weight'][:] == np.array([[1, 2, 3], [4, 5, 6.5]])).all()\n"
+      "assert f['metadata/policy/nonlinearity'][()] == b'relu'\n"
       "assert abs(float(f['rewards'][7]) - " + std::to_string(d.rewards[7]) + ") < 1e-5\n";
   const auto script_path = (temp_dir() / "check.py").string();
   std::ofstream(script_path) << script;

@@ -47,7 +47,8 @@ std::shared_ptr<data::D4rlDataset> read(const std::string& path) {
 }
 
 // D4RL's get_dataset dict: observations, actions, rewards (N,), terminals, timeouts (when
-// stored), next_observations (when stored), infos/*, metadata/* (as text).
+// stored), next_observations (when stored), infos/*, metadata/* (scalars as text, arrays as
+// float32).
 // Paths come as str or os.PathLike (pathlib.Path), as Python's own file functions take them.
 using PathArg = std::filesystem::path;
 
@@ -65,6 +66,13 @@ py::dict load_dataset(const PathArg& file) {
   if (!d->qvel.empty()) out["infos/qvel"] = view(d, d->qvel, {N, d->nv});
   if (!d->action_log_probs.empty()) out["infos/action_log_probs"] = view(d, d->action_log_probs, {N});
   for (const auto& [key, value] : d->metadata) out[py::str("metadata/" + key)] = value;
+  // metadata/ arrays (a medium or expert file's behaviour policy, metadata/policy/fc0/weight …)
+  // as float32 arrays, as h5py gives D4RL's.
+  for (const auto& [key, m] : d->metadata_arrays) {
+    py::array_t<float> array(std::vector<py::ssize_t>(m.shape.begin(), m.shape.end()));
+    std::copy(m.values.begin(), m.values.end(), array.mutable_data());
+    out[py::str("metadata/" + key)] = std::move(array);
+  }
   return out;
 }
 

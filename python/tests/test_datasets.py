@@ -10,6 +10,7 @@ import pytest
 import edac
 import edac.compat.d4rl as d4rl
 import edac.compat.gym as gym
+from conftest import SOURCE_DIR
 
 
 def d4rl_qlearning_reference(dataset, terminate_on_end=False, max_episode_steps=1000):
@@ -98,6 +99,11 @@ def test_load_dataset_equals_h5py(d4rl_file):
             assert ours[key].shape == f[key].shape, key
     assert ours["observations"].dtype == np.float32 and ours["terminals"].dtype == np.bool_
     assert ours["metadata/algorithm"] == "SAC" and ours["metadata/iteration"] == "7"
+    assert ours["metadata/policy/nonlinearity"] == "relu"
+    with h5py.File(d4rl_file, "r") as f:
+        weight = f["metadata/policy/fc0/weight"][()]
+    assert ours["metadata/policy/fc0/weight"].dtype == np.float32
+    np.testing.assert_array_equal(ours["metadata/policy/fc0/weight"], weight)
     # Writable, as D4RL's arrays are (CORL normalises rewards in place).
     ours["rewards"] *= 2
     assert np.all(ours["rewards"] == 4.0)
@@ -170,3 +176,53 @@ def test_home_dataset_lookup(tmp_path, d4rl_file, monkeypatch):
     (tmp_path / ".edac" / "datasets").mkdir(parents=True)
     os.symlink(d4rl_file, tmp_path / ".edac" / "datasets" / "hopper-expert-v2.hdf5")
     assert gym.make("hopper-expert-v2").get_dataset()["rewards"].shape == (25,)
+
+
+def rlkit_policy(group):
+    """D4RL's behaviour policy from a file's metadata/policy group, run as rlkit's
+    TanhGaussianPolicy runs it (PyTorch (out, in) weights): the mean and log-std of u, a = tanh(u)."""
+    layers = sorted(k for k in group if k.startswith("fc"))
+    low, high = float(group["log_std_min"][()]), float(group["log_std_max"][()])
+
+    def head(observations):
+        h = observations.astype(np.float64)
+        for name in layers:
+            h = np.maximum(h @ group[name]["weight"][:].T + group[name]["bias"][:], 0.0)
+        mean = h @ group["last_fc/weight"][:].T + group["last_fc/bias"][:]
+        log_std = np.clip(h @ group["last_fc_log_std/weight"][:].T + group["last_fc_log_std/bias"][:], low, high)
+        return mean, log_std
+
+    return head
+
+
+def test_medium_file_holds_its_behaviour_policy_as_d4rl_does(medium_dataset):
+    """The policy in metadata/policy/ is the one that made the rows: its deterministic action is
+    the shipped policy's, and the log-probability it gives the file's own actions is the file's
+    infos/action_log_probs (D4RL's relation between the two)."""
+    with h5py.File(medium_dataset, "r") as f:
+        group = f["metadata/policy"]
+        assert group["nonlinearity"][()] == b"relu" and group["output_distribution"][()] == b"tanh_gaussian"
+        assert group["fc0/weight"].shape == (256, 17) and group["last_fc/weight"].shape == (6, 256)
+        assert f["metadata/iteration"].dtype == np.int32
+        observations = f["observations"][:200]
+        mean, log_std = rlkit_policy(group)(observations)
+        actions = f["actions"][:200].astype(np.float64)
+        log_probs = f["infos/action_log_probs"][:200]
+        policy_file = f["metadata/policy_file"][()].decode()
+        iteration = int(f["metadata/iteration"][()])
+        # load_dataset gives the group as D4RL's get_dataset does: one array per key.
+        ours = edac.load_dataset(medium_dataset)
+        for key in ("fc0/weight", "fc1/bias", "last_fc_log_std/weight"):
+            np.testing.assert_array_equal(ours["metadata/policy/" + key], group[key][:])
+        assert ours["metadata/policy/nonlinearity"] == "relu"
+    shipped = edac.Policy.load(os.path.join(SOURCE_DIR, "policies", "halfcheetah", policy_file))
+    assert iteration == int(shipped.metadata["steps"]) // 1000
+    np.testing.assert_allclose(np.tanh(mean), shipped.act(observations), atol=1e-5)
+    # log π(a|s) = Σ log N(atanh a; μ, σ) − log(1 − a² + 1e-6); atanh loses digits near ±1, so
+    # only actions inside ±0.99 are compared.
+    inside = np.all(np.abs(actions) < 0.99, axis=1)
+    assert inside.sum() > 20
+    u = np.arctanh(actions)
+    gaussian = -0.5 * ((u - mean) / np.exp(log_std)) ** 2 - log_std - 0.5 * np.log(2 * np.pi)
+    recomputed = np.sum(gaussian - np.log(1 - actions**2 + 1e-6), axis=1)
+    np.testing.assert_allclose(recomputed[inside], log_probs[inside], rtol=1e-3, atol=1e-3)

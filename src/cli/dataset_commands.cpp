@@ -1,4 +1,5 @@
 // edac dataset info / validate: D4RL-format (and Minari) datasets.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -173,10 +174,12 @@ int run_dataset_info(const DatasetArgs& o) {
     std::printf("  (normalised %.2f, min %.2f, max %.2f)", normalized, env::normalized_score(*spec, stats.min),
                 env::normalized_score(*spec, stats.max));
   std::printf("\n  arrays:\n");
+  int key_width = 28;  // the widest key sets the column (D4RL's metadata/policy/… keys are long)
+  for (const auto& a : ds.arrays) key_width = std::max(key_width, static_cast<int>(a.key.size()));
   for (const auto& a : ds.arrays) {
     std::string shape;
     for (auto d : a.shape) shape += (shape.empty() ? "" : ", ") + std::to_string(d);
-    std::printf("    %-28s %-8s (%s)\n", a.key.c_str(), a.dtype.c_str(), shape.c_str());
+    std::printf("    %-*s %-8s (%s)\n", key_width, a.key.c_str(), a.dtype.c_str(), shape.c_str());
   }
   return 0;
 }

@@ -4,8 +4,10 @@
 #include <hdf5.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -130,7 +132,15 @@ D4rlDataset read_d4rl_file(const std::string& path) {
   }
   for (const auto& a : ds.arrays) {
     if (a.key.rfind("metadata/", 0) != 0) continue;
-    if (auto text = r.scalar_text(a.key)) ds.metadata[a.key.substr(9)] = *text;
+    if (auto text = r.scalar_text(a.key)) {
+      ds.metadata[a.key.substr(9)] = *text;
+    } else if ((a.shape.size() == 1 || a.shape.size() == 2) && a.dtype != "string" && a.dtype != "other" &&
+               a.dtype != "bool" && std::all_of(a.shape.begin(), a.shape.end(), [](std::uint64_t d) { return d > 0; })) {
+      MetadataArray m;
+      const std::vector<float> values = r.floats(a.key, m.shape);
+      m.values.assign(values.begin(), values.end());
+      ds.metadata_arrays[a.key.substr(9)] = std::move(m);
+    }
   }
   const DatasetName from_name = parse_dataset_name(path);
   ds.env = ds.metadata.count("env") ? parse_dataset_name(ds.metadata["env"] + "-x").env : from_name.env;
@@ -271,6 +281,32 @@ struct Writer {
     array(key, type.get(), type.get(), values.data(), v.size(), 0);
   }
 
+  // A numeric metadata dataset: scalars unchunked (HDF5 cannot chunk them), arrays as the rest.
+  void metadata_array(const std::string& key, const MetadataArray& m) const {
+    const bool ints = m.type == MetadataArray::Type::int32;
+    const hid_t file_type = ints ? H5T_STD_I32LE : H5T_IEEE_F32LE;
+    const hid_t mem_type = ints ? H5T_NATIVE_INT32 : H5T_NATIVE_FLOAT;
+    std::vector<std::int32_t> int_values;
+    std::vector<float> float_values;
+    const void* data = nullptr;
+    if (ints) {
+      for (double v : m.values) int_values.push_back(static_cast<std::int32_t>(v));
+      data = int_values.data();
+    } else {
+      float_values.assign(m.values.begin(), m.values.end());
+      data = float_values.data();
+    }
+    if (!m.shape.empty()) {
+      array(key, file_type, mem_type, data, m.shape[0], m.shape.size() == 2 ? m.shape[1] : 0);
+      return;
+    }
+    Handle space(H5Screate(H5S_SCALAR), H5Sclose);
+    Handle lcpl = link_properties();
+    Handle dcpl = dataset_properties();
+    Handle d(H5Dcreate2(file, key.c_str(), file_type, space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT), H5Dclose);
+    if (!d.ok() || H5Dwrite(d.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0 || d.close() < 0) fail(key);
+  }
+
   void text(const std::string& key, const std::string& value) const {
     Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(type.get(), std::max<std::size_t>(value.size(), 1));
@@ -289,6 +325,42 @@ struct Writer {
 
 namespace {
 
+// metadata and metadata_arrays name datasets below metadata/: each name once, none inside
+// another (a dataset cannot be a group), each array as many values as its shape, int32 values
+// whole and in range, float32 values finite. Checked before anything is written.
+void check_metadata_keys(const std::string& path, const D4rlDataset& ds) {
+  std::vector<std::string> keys;
+  for (const auto& entry : ds.metadata) keys.push_back(entry.first);
+  for (const auto& [key, m] : ds.metadata_arrays) {
+    keys.push_back(key);
+    const std::string where = path + ": metadata/" + key;
+    require(m.shape.size() <= 2, where + " has " + std::to_string(m.shape.size()) + " dimensions; at most 2 are written");
+    std::uint64_t count = 1;
+    for (std::uint64_t d : m.shape) count *= d;
+    require(count > 0, where + " has an empty dimension");
+    require(m.values.size() == count, where + " holds " + std::to_string(m.values.size()) + " values, its shape " +
+                                          std::to_string(count));
+    for (double v : m.values) {
+      const bool ok = m.type == MetadataArray::Type::int32
+                          ? v == std::floor(v) && v >= INT32_MIN && v <= INT32_MAX
+                          : std::isfinite(v) && std::abs(v) <= std::numeric_limits<float>::max();
+      char text[32];
+      std::snprintf(text, sizeof text, "%.17g", v);
+      require(ok, where + " holds " + text + ", which is not a" +
+                      (m.type == MetadataArray::Type::int32 ? "n int32" : " finite float32"));
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  for (std::size_t i = 0; i < keys.size(); ++i) {
+    require(!keys[i].empty(), path + ": a metadata key is empty");
+    require(i == 0 || keys[i] != keys[i - 1], path + ": metadata/" + keys[i] + " is given twice");
+    // Sorted, a key's sub-keys ("policy/…") follow it directly, after any "policy…" siblings.
+    for (std::size_t j = i + 1; j < keys.size() && keys[j].compare(0, keys[i].size(), keys[i]) == 0; ++j)
+      require(keys[j][keys[i].size()] != '/', path + ": metadata/" + keys[i] + " is a dataset, so metadata/" + keys[j] +
+                                                  " cannot be written inside it");
+  }
+}
+
 void write_d4rl_file(const std::string& path, const D4rlDataset& ds, const WriteOptions& options) {
   silence_hdf5();
   require(ds.rows >= 1, path + ": refusing to write an empty dataset");
@@ -306,6 +378,7 @@ void write_d4rl_file(const std::string& path, const D4rlDataset& ds, const Write
   if (!ds.qpos.empty()) check(ds.qpos.size(), N * ds.nq, "infos/qpos");
   if (!ds.qvel.empty()) check(ds.qvel.size(), N * ds.nv, "infos/qvel");
   if (!ds.action_log_probs.empty()) check(ds.action_log_probs.size(), N, "infos/action_log_probs");
+  check_metadata_keys(path, ds);
 
   const TemporaryFileName temporary(temporary_name_of(path));  // removed if a signal ends the write
   const std::string& tmp = temporary.path();
@@ -344,12 +417,13 @@ void write_d4rl_file(const std::string& path, const D4rlDataset& ds, const Write
     w.bools("terminals", ds.terminals);
     if (ds.has_timeouts) w.bools("timeouts", ds.timeouts);
     if (!ds.qpos.empty() || !ds.qvel.empty() || !ds.action_log_probs.empty()) w.group("infos");
-    if (!ds.metadata.empty()) w.group("metadata");
+    if (!ds.metadata.empty() || !ds.metadata_arrays.empty()) w.group("metadata");
     w.floats("infos/qpos", ds.qpos, N, ds.nq);
     w.floats("infos/qvel", ds.qvel, N, ds.nv);
     if (!ds.action_log_probs.empty())
       w.array("infos/action_log_probs", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, ds.action_log_probs.data(), N, 0);
     for (const auto& [key, value] : ds.metadata) w.text("metadata/" + key, value);
+    for (const auto& [key, array] : ds.metadata_arrays) w.metadata_array("metadata/" + key, array);
     if (H5Fflush(file.get(), H5F_SCOPE_GLOBAL) < 0) cannot_write(tmp, hdf5::error_cause());
     // Closing writes what is still buffered (the superblock's end of file among it).
     if (file.close() < 0) cannot_write(tmp, hdf5::error_cause());

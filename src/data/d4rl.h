@@ -19,6 +19,16 @@ struct ArrayInfo {
   std::string dtype;                 // float32, float64, bool, int8 ... int64, uint8 ... uint64, string, other
 };
 
+// A numeric dataset under metadata/. D4RL's medium and expert files hold their behaviour
+// policy's weights there (metadata/policy/fc0/weight, …: docs/d4rl.md#behaviour-policy-metadata)
+// and the checkpoint they came from (metadata/iteration, a scalar int32).
+struct MetadataArray {
+  enum class Type { float32, int32 };
+  Type type = Type::float32;
+  std::vector<std::uint64_t> shape;  // empty for a scalar; at most 2 dimensions
+  std::vector<double> values;        // row-major, as many as the shape holds
+};
+
 struct D4rlDataset {
   std::string path;
   std::int64_t rows = 0;
@@ -32,8 +42,13 @@ struct D4rlDataset {
   // infos/*, when present.
   std::vector<float> qpos, qvel, action_log_probs;
   int nq = 0, nv = 0;
-  // metadata/* scalars as text (strings as they are, numbers printed).
+  // metadata/* scalars as text (strings as they are, numbers printed), keyed below metadata/
+  // ("algorithm", "policy/nonlinearity").
   std::map<std::string, std::string> metadata;
+  // metadata/* numeric arrays of 1 or 2 dimensions, read as float32 (read_d4rl), and numeric
+  // datasets to write, scalars among them. A key may be in one of the two maps only, and no key
+  // may be a group that holds another ("policy" beside "policy/fc0/weight").
+  std::map<std::string, MetadataArray> metadata_arrays;
   std::vector<ArrayInfo> arrays;  // everything in the file, in walk order
   std::string env, kind, version;  // from metadata/env, metadata/kind or the file name; may be empty
 };
@@ -67,8 +82,8 @@ struct WriteOptions {
 };
 
 // Writes `dataset` (observations, actions, next_observations, rewards, terminals, timeouts,
-// infos/qpos, infos/qvel, infos/action_log_probs when present, and metadata/* as scalar
-// strings) to `path`, in HDF5 1.8's checksummed format, through a temporary file that is
+// infos/qpos, infos/qvel, infos/action_log_probs when present, metadata/* text as scalar
+// strings and metadata_arrays as float32 or int32 datasets) to `path`, in HDF5 1.8's checksummed format, through a temporary file that is
 // renamed into place when complete, so an existing file is never left half-written. A failure
 // throws edac::Error naming the key and its cause ("No space left on device").
 void write_d4rl(const std::string& path, const D4rlDataset& dataset, const WriteOptions& options = {});
