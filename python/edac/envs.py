@@ -126,15 +126,18 @@ class VectorEnv(_EnvBasics, _edac._VectorEnv):
     reset(*, seed=None, options=None) -> (obs (n, obs_dim), info), seed an int S (copy i gets
     S + i) or a list of n seeds; step(actions (n, act_dim)) -> (obs, rewards, terminated,
     truncated, info) as new arrays of n, info in Gymnasium's vector layout (key: n values,
-    "_key": which copies have one). A copy whose episode ended resets itself in the same step:
-    its row of obs is then the new episode's first observation, and info["final_observation"][i]
-    (with info["_final_observation"][i] True) the last one."""
+    "_key": which copies have one). A copy whose episode ended resets itself, as
+    autoreset_mode says: "same-step" (Gymnasium 0.29) in the same step, its row of obs then the
+    new episode's first observation and info["final_observation"][i] (with
+    info["_final_observation"][i] True) the last one; "next-step" (Gymnasium 1.x) at its next
+    step, which ignores its action and returns the new episode's first observation with reward
+    0, neither terminated nor truncated, and info["episode_seed"][i] in place of a step's info."""
 
     metadata = {"render_modes": ["rgb_array"], "autoreset_mode": "same-step"}
 
-    def __init__(self, id, num_envs, threads=0, render_mode=None, width=480, height=480):
+    def __init__(self, id, num_envs, threads=0, render_mode=None, width=480, height=480, autoreset_mode="same-step"):
         self.render_mode, self.width, self.height = _render_settings(render_mode, width, height)
-        super().__init__(id, num_envs, threads)
+        super().__init__(id, num_envs, threads, autoreset_mode)
         self.constants = self._spec
         self.spec = EnvSpec(id=id, max_episode_steps=self.constants["max_episode_steps"])
         self.single_observation_space, self.single_action_space = _spaces(self.constants)
@@ -143,7 +146,7 @@ class VectorEnv(_EnvBasics, _edac._VectorEnv):
         single = self.single_action_space
         self.action_space = Box(np.broadcast_to(single.low, (n,) + single.shape),
                                 np.broadcast_to(single.high, (n,) + single.shape), (n,) + single.shape, np.float32)
-        self.metadata = {"render_modes": ["rgb_array"], "autoreset_mode": "same-step",
+        self.metadata = {"render_modes": ["rgb_array"], "autoreset_mode": autoreset_mode,
                          "render_fps": round(1 / self.constants["dt"])}
 
     def render(self):
@@ -166,7 +169,9 @@ def make(id, render_mode=None, width=480, height=480, **kwargs):
     return Env(id, render_mode=render_mode, width=width, height=height)
 
 
-def make_vec(id, num_envs=1, threads=0, render_mode=None, width=480, height=480):
+def make_vec(id, num_envs=1, threads=0, render_mode=None, width=480, height=480, autoreset_mode="same-step"):
     """num_envs copies of an env on min(num_envs, cores) threads (or `threads`);
-    render_mode="rgb_array" makes render() return one width × height picture per copy."""
-    return VectorEnv(id, num_envs, threads, render_mode=render_mode, width=width, height=height)
+    render_mode="rgb_array" makes render() return one width × height picture per copy;
+    autoreset_mode "same-step" (Gymnasium 0.29's vector envs) or "next-step" (Gymnasium 1.x's)."""
+    return VectorEnv(id, num_envs, threads, render_mode=render_mode, width=width, height=height,
+                     autoreset_mode=autoreset_mode)

@@ -1,8 +1,11 @@
 // edac.make_vec: n copies of an environment stepped together on worker threads (the engine's
 // ThreadPool) with the GIL released; copy i always on thread i mod threads (Schedule::by_thread),
-// so its simulation state stays in one core's cache from step to step. Episodes reset themselves when they end (the observation
-// returned is then the next episode's first; the last one is in info["final_observation"], and
-// that step's info in info["final_info"], as Gymnasium 0.29's vector envs give them).
+// so its simulation state stays in one core's cache from step to step. Episodes reset
+// themselves when they end, in one of Gymnasium's two ways (docs/python.md#vector-envs):
+// same-step (0.29): the observation returned is then the next episode's first; the last one is
+// in info["final_observation"], and that step's info in info["final_info"];
+// next-step (1.x): the step that ends an episode returns its last observation, and the copy's
+// next step, whatever its action, resets it (reward 0, not terminated or truncated).
 //
 // What a step holds the GIL for is kept small, since it is the serial part of every step: the
 // arrays it returns are made by NumPy's constructor alone, before the copies step, and filled
@@ -61,12 +64,12 @@ py::str mask_key(const py::str& key) {
 // The keys a vector step adds to the single env's (info_keys()), made once.
 struct VectorInfoKeys {
   const InfoKeys& k = info_keys();
-  py::str final_observation{"final_observation"}, final_info{"final_info"};
+  py::str final_observation{"final_observation"}, final_info{"final_info"}, episode_seed{"episode_seed"};
   py::str has_reward_forward = mask_key(k.reward_forward), has_reward_healthy = mask_key(k.reward_healthy),
           has_reward_ctrl = mask_key(k.reward_ctrl), has_x_position_before = mask_key(k.x_position_before),
           has_x_position = mask_key(k.x_position), has_x_velocity = mask_key(k.x_velocity),
           has_unstable = mask_key(k.unstable), has_final_observation = mask_key(final_observation),
-          has_final_info = mask_key(final_info);
+          has_final_info = mask_key(final_info), has_episode_seed = mask_key(episode_seed);
   py::object empty_array = py::module_::import("numpy").attr("empty");  // final_info's object array
 };
 const VectorInfoKeys& vector_info_keys() {
@@ -129,13 +132,25 @@ class CallLock {
   std::unique_lock<std::mutex> lock_;
 };
 
+// Gymnasium's autoreset modes, by the names its metadata gives them.
+enum class Autoreset { same_step, next_step };
+
+Autoreset parse_autoreset(const std::string& mode) {
+  if (mode == "same-step") return Autoreset::same_step;
+  if (mode == "next-step") return Autoreset::next_step;
+  throw Error("make_vec: autoreset_mode '" + mode +
+              "' is not one of 'same-step' (Gymnasium 0.29's vector envs) and 'next-step' (Gymnasium 1.x's)");
+}
+
 class VectorEnv {
  public:
-  VectorEnv(const std::string& name, int num_envs, int threads) {
+  VectorEnv(const std::string& name, int num_envs, int threads, const std::string& autoreset_mode)
+      : autoreset_(parse_autoreset(autoreset_mode)) {
     if (num_envs < 1) throw Error("make_vec: num_envs must be at least 1 (got " + std::to_string(num_envs) + ")");
     if (threads < 0) throw Error("make_vec: threads must be 0 (one per env, up to the cores) or more");
     for (int i = 0; i < num_envs; ++i) envs_.push_back(make_env_of_id(name));
     seeds_.resize(num_envs);
+    ended_.assign(static_cast<std::size_t>(num_envs), 0);
     all_true_ = all_true(num_envs);
     // More threads than copies would only wake idle workers at every step.
     const int workers = std::min(num_envs, threads > 0 ? threads : available_cores());
@@ -156,6 +171,7 @@ class VectorEnv {
       for (int i = 0; i < n; ++i)
         if (!seeds[static_cast<std::size_t>(i)]) seeds[static_cast<std::size_t>(i)] = static_cast<std::uint64_t>(i);
     seeded_ = true;
+    std::fill(ended_.begin(), ended_.end(), 0);  // every copy starts a new episode: none to reset next step
     std::vector<std::uint64_t> episode_seeds(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) episode_seeds[static_cast<std::size_t>(i)] = seeds_[i].next(seeds[static_cast<std::size_t>(i)]);
     py::array_t<double> obs({n, D});
@@ -183,11 +199,26 @@ class VectorEnv {
     const Py_intptr_t rows = n, cols = static_cast<Py_intptr_t>(D);
     const NewArray obs(F, {rows, cols}), final_obs(F, {rows, cols}), reward(F, {rows}), forward(F, {rows}),
         healthy(F, {rows}), ctrl(F, {rows}), x_before(F, {rows}), x_after(F, {rows}), terminated(B, {rows}),
-        truncated(B, {rows}), unstable(B, {rows}), ended(B, {rows});
+        truncated(B, {rows}), unstable(B, {rows}), ended(B, {rows}), stepped(B, {rows});
     std::vector<int> final_steps(static_cast<std::size_t>(n), 0);  // an ended episode's length
+    std::vector<std::uint64_t> reset_seeds(static_cast<std::size_t>(n), 0);  // next-step: the new episodes' seeds
+    const bool next_step = autoreset_ == Autoreset::next_step;
     {
       py::gil_scoped_release release;
       pool_->run(static_cast<std::size_t>(n), [&](std::size_t i, int) {
+        if (next_step && ended_[i]) {
+          // Gymnasium 1.x: this step only resets the copy whose episode ended at the last one.
+          reset_seeds[i] = seeds_[i].next(std::nullopt);
+          const std::vector<double> o = envs_[i]->reset(reset_seeds[i]);
+          std::copy(o.begin(), o.end(), obs.doubles() + i * D);
+          reward.doubles()[i] = forward.doubles()[i] = healthy.doubles()[i] = ctrl.doubles()[i] = 0;
+          x_before.doubles()[i] = x_after.doubles()[i] = 0;
+          terminated.bools()[i] = truncated.bools()[i] = unstable.bools()[i] = ended.bools()[i] = false;
+          stepped.bools()[i] = false;
+          ended_[i] = 0;
+          return;
+        }
+        stepped.bools()[i] = true;
         env::StepResult r = envs_[i]->step({a.data + i * static_cast<std::size_t>(A), static_cast<std::size_t>(A)});
         reward.doubles()[i] = r.reward;
         terminated.bools()[i] = r.terminated;
@@ -199,13 +230,17 @@ class VectorEnv {
         ctrl.doubles()[i] = -r.terms.ctrl_cost;
         x_before.doubles()[i] = r.x_before;
         x_after.doubles()[i] = r.x_after;
-        double* final_row = final_obs.doubles() + i * D;
-        if (r.done()) {
-          final_steps[i] = envs_[i]->elapsed_steps();
-          std::copy(r.observation.begin(), r.observation.end(), final_row);
-          r.observation = envs_[i]->reset(seeds_[i].next(std::nullopt));
+        if (next_step) {
+          ended_[i] = r.done();  // reset at the copy's next step; this one returns the last observation
         } else {
-          std::fill(final_row, final_row + D, 0.0);
+          double* final_row = final_obs.doubles() + i * D;
+          if (r.done()) {
+            final_steps[i] = envs_[i]->elapsed_steps();
+            std::copy(r.observation.begin(), r.observation.end(), final_row);
+            r.observation = envs_[i]->reset(seeds_[i].next(std::nullopt));
+          } else {
+            std::fill(final_row, final_row + D, 0.0);
+          }
         }
         std::copy(r.observation.begin(), r.observation.end(), obs.doubles() + i * D);
       }, Schedule::by_thread);
@@ -213,20 +248,36 @@ class VectorEnv {
     const VectorInfoKeys& v = vector_info_keys();
     const InfoKeys& k = v.k;
     py::dict info;
-    set_item(info, k.reward_forward, forward.array);
-    set_item(info, v.has_reward_forward, all_true_);
-    set_item(info, k.reward_healthy, healthy.array);
-    set_item(info, v.has_reward_healthy, all_true_);
-    set_item(info, k.reward_ctrl, ctrl.array);
-    set_item(info, v.has_reward_ctrl, all_true_);
-    set_item(info, k.x_position_before, x_before.array);
-    set_item(info, v.has_x_position_before, all_true_);
-    set_item(info, k.x_position, x_after.array);
-    set_item(info, v.has_x_position, all_true_);
-    set_item(info, k.x_velocity, forward.array);  // the forward reward term is the x velocity
-    set_item(info, v.has_x_velocity, all_true_);
-    set_item(info, k.unstable, unstable.array);
-    set_item(info, v.has_unstable, all_true_);
+    // Gymnasium's vector info holds a key when some copy's info has it, with "_key" saying which:
+    // next-step, a copy that reset has its reset info (episode_seed) instead of a step's.
+    const int num_stepped = static_cast<int>(std::count(stepped.bools(), stepped.bools() + n, true));
+    if (num_stepped > 0) {
+      if (num_stepped < n) stepped.array.attr("flags").attr("writeable") = false;  // one mask for every key
+      const py::object& has = num_stepped == n ? static_cast<const py::object&>(all_true_) : stepped.array;
+      set_item(info, k.reward_forward, forward.array);
+      set_item(info, v.has_reward_forward, has);
+      set_item(info, k.reward_healthy, healthy.array);
+      set_item(info, v.has_reward_healthy, has);
+      set_item(info, k.reward_ctrl, ctrl.array);
+      set_item(info, v.has_reward_ctrl, has);
+      set_item(info, k.x_position_before, x_before.array);
+      set_item(info, v.has_x_position_before, has);
+      set_item(info, k.x_position, x_after.array);
+      set_item(info, v.has_x_position, has);
+      set_item(info, k.x_velocity, forward.array);  // the forward reward term is the x velocity
+      set_item(info, v.has_x_velocity, has);
+      set_item(info, k.unstable, unstable.array);
+      set_item(info, v.has_unstable, has);
+    }
+    if (next_step) {
+      if (num_stepped < n) {
+        py::array_t<bool> has_seed(n);
+        for (int i = 0; i < n; ++i) has_seed.mutable_data()[i] = !stepped.bools()[i];
+        set_item(info, v.episode_seed, py::array_t<std::uint64_t>(n, reset_seeds.data()));
+        set_item(info, v.has_episode_seed, has_seed);
+      }
+      return py::make_tuple(obs.array, reward.array, terminated.array, truncated.array, std::move(info));
+    }
     set_item(info, v.final_observation, final_obs.array);
     set_item(info, v.has_final_observation, ended.array);
     // Gymnasium 0.29's final_info: for a copy whose episode ended, the info dict the single env
@@ -299,6 +350,8 @@ class VectorEnv {
   std::vector<std::unique_ptr<render::FrameRenderer>> renderers_;  // after envs_: freed before the models they draw
   std::vector<std::vector<std::uint8_t>> frames_;
   std::unique_ptr<ThreadPool> pool_;
+  Autoreset autoreset_;
+  std::vector<char> ended_;  // next-step: the copies whose episode ended at the last step
   bool seeded_ = false;
   std::mutex busy_;
 };
@@ -307,13 +360,15 @@ class VectorEnv {
 
 void bind_vector_env(py::module_& m) {
   py::class_<VectorEnv>(m, "_VectorEnv", "n copies of an env stepped on worker threads; use edac.make_vec")
-      .def(py::init<const std::string&, int, int>(), py::arg("id"), py::arg("num_envs"), py::arg("threads") = 0)
+      .def(py::init<const std::string&, int, int, const std::string&>(), py::arg("id"), py::arg("num_envs"),
+           py::arg("threads") = 0, py::arg("autoreset_mode") = "same-step")
       .def("reset", &VectorEnv::reset, py::kw_only(), py::arg("seed") = py::none(), py::arg("options") = py::none(),
            "Resets every copy: (observations (n, obs_dim), info). seed=S seeds copy i with S + i; "
            "seed=[s0, s1, ...] gives each copy its own (None: its next episode)")
       .def("step", &VectorEnv::step, py::arg("actions"),
            "Steps every copy with actions (n, act_dim): (observations, rewards, terminated, truncated, info); "
-           "an ended episode resets itself, its last observation in info['final_observation']")
+           "an ended episode resets itself: in the same step (same-step, its last observation in "
+           "info['final_observation']) or at the copy's next step (next-step)")
       .def("_bench_steps", &VectorEnv::bench_steps, py::arg("actions"))
       .def("_render", &VectorEnv::render, py::arg("width"), py::arg("height"),
            "Each copy's state as a (height, width, 3) uint8 array; use render() with render_mode='rgb_array'")

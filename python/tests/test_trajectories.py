@@ -67,6 +67,52 @@ def test_make_vec_copies_equal_single_envs():
     assert ends > n
 
 
+def test_make_vec_next_step_autoreset_is_gymnasium_1s():
+    """autoreset_mode="next-step": the step that ends an episode returns its last observation;
+    the copy's next step ignores its action and resets it (reward 0, not terminated or
+    truncated, the reset's episode_seed in place of a step's info), as Gymnasium 1.x's vector envs."""
+    n = 3
+    vec = edac.make_vec("hopper", n, autoreset_mode="next-step")
+    assert vec.metadata["autoreset_mode"] == "next-step"
+    obs, _ = vec.reset(seed=10)
+    singles = [edac.make("hopper") for _ in range(n)]
+    assert np.array_equal(obs, np.stack([env.reset(seed=10 + i)[0] for i, env in enumerate(singles)]))
+    rng = np.random.default_rng(0)
+    pending = [False] * n  # copy i's episode ended at the last step
+    ends = resets = 0
+    for _ in range(300):
+        actions = rng.uniform(-1, 1, (n, 3))
+        obs, rewards, terminated, truncated, info = vec.step(actions)
+        assert "final_observation" not in info and "final_info" not in info
+        for i, env in enumerate(singles):
+            if pending[i]:
+                o, single_info = env.reset()
+                assert rewards[i] == 0 and not terminated[i] and not truncated[i]
+                assert info["_episode_seed"][i] and info["episode_seed"][i] == single_info["episode_seed"]
+                assert "_reward_forward" not in info or not info["_reward_forward"][i]
+                pending[i] = False
+                resets += 1
+            else:
+                o, r, term, trunc, single_info = env.step(actions[i])
+                assert r == rewards[i] and term == terminated[i] and trunc == truncated[i]
+                assert info["_reward_forward"][i] and info["reward_forward"][i] == single_info["reward_forward"]
+                assert info["x_position"][i] == single_info["x_position"]
+                assert "_episode_seed" not in info or not info["_episode_seed"][i]
+                pending[i] = bool(term or trunc)
+                ends += pending[i]
+            assert np.array_equal(obs[i], o)
+    assert ends >= n and resets >= n - 1
+    # reset() ends every episode there and then: no copy resets again at the next step.
+    while not any(pending):
+        obs, _, terminated, truncated, _ = vec.step(rng.uniform(-1, 1, (n, 3)))
+        pending = list(terminated | truncated)
+    vec.reset(seed=3)
+    _, rewards, _, _, info = vec.step(np.zeros((n, 3)))
+    assert info["_reward_forward"].all() and "episode_seed" not in info and (rewards != 0).all()
+    with pytest.raises(edac.Error, match="autoreset_mode 'next_step' is not one of 'same-step'"):
+        edac.make_vec("hopper", 2, autoreset_mode="next_step")
+
+
 def test_make_vec_unseeded_copies_differ():
     obs, _ = edac.make_vec("walker2d", 2).reset()
     assert not np.array_equal(obs[0], obs[1])
