@@ -380,17 +380,21 @@ TEST(CollectTrain, OverwriteLeavesNothingOfTheOldRun) {
 // A collect run whose directory is removed and made anew under it (by hand, or by another job's
 // cleanup) stops at its next write and leaves nothing in the new directory.
 TEST(CollectTrain, StopsWhenItsDirectoryIsReplaced) {
-  const auto dir = fresh_dir("replaced");
-  const std::string error = error_of([&] {
-    collect::collect_train(tiny_train(dir, 1), extreme_targets(), [&](const collect::CheckpointRecord& rec) {
-      if (rec.step != 1000) return;
-      fs::remove_all(dir);
-      fs::create_directories(dir);
+  // Replaced after the first checkpoint (the next write is a checkpoint) and after the last
+  // (the next is the buffer).
+  for (const std::int64_t replaced_at : {1000, 2500}) {
+    const auto dir = fresh_dir("replaced");
+    const std::string error = error_of([&] {
+      collect::collect_train(tiny_train(dir, 1), extreme_targets(), [&](const collect::CheckpointRecord& rec) {
+        if (rec.step != replaced_at) return;
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+      });
     });
-  });
-  EXPECT_NE(error.find(dir.string() + " was removed, moved or replaced while this run worked in it"), std::string::npos)
-      << error;
-  EXPECT_TRUE(fs::is_empty(dir));
+    EXPECT_NE(error.find(dir.string() + " was removed, moved or replaced while this run worked in it"), std::string::npos)
+        << "replaced at " << replaced_at << ": " << error;
+    EXPECT_TRUE(fs::is_empty(dir)) << replaced_at;
+  }
 }
 
 TEST(SelectPolicies, ChoosesByTheReturnOfTheDataEachCheckpointMakes) {
@@ -462,6 +466,10 @@ TEST(SelectPolicies, ChoosesByTheReturnOfTheDataEachCheckpointMakes) {
   {
     const io::RunDirectoryLock other(dir.string());
     EXPECT_NE(error_of([&] { collect::select_policies(o); }).find(" is in use by another edac process"), std::string::npos);
+    // Also while a resume has removed collect.json: the run is named as busy, not as unfinished.
+    fs::rename(dir / "collect.json", dir / "collect.json.aside");
+    EXPECT_NE(error_of([&] { collect::select_policies(o); }).find(" is in use by another edac process"), std::string::npos);
+    fs::rename(dir / "collect.json.aside", dir / "collect.json");
   }
   EXPECT_EQ(text_of(dir / "selection.json"), chosen);
 }

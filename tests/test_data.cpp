@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -224,8 +225,30 @@ TEST(D4rl, ReadsFloat64ColumnRewardsIntegerFlagsAndNoTimeouts) {
     H5Tclose(str);
     const int iteration = 42;
     f.write("metadata/iteration", H5T_NATIVE_INT, &iteration, {});
+    // Metadata arrays of other writers' kinds, which training never reads: a policy layer (kept),
+    // a float64 sentinel past float32's range, a dataset created but never written, an enum.
+    const double weights[4] = {0.5, -1, 2, 0.25};
+    f.write("metadata/policy/fc0/weight", H5T_NATIVE_DOUBLE, weights, {2, 2});
+    const double sentinel[2] = {1e300, 0};
+    f.write("metadata/sentinel", H5T_NATIVE_DOUBLE, sentinel, {2});
+    const hsize_t three = 3;
+    hid_t space = H5Screate_simple(1, &three, nullptr);
+    H5Dclose(H5Dcreate2(f.file, "metadata/unwritten", H5T_NATIVE_FLOAT, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    H5Sclose(space);
+    hid_t choice = H5Tenum_create(H5T_NATIVE_INT8);
+    for (std::int8_t v = 0; v < 3; ++v) H5Tenum_insert(choice, ("CHOICE" + std::to_string(v)).c_str(), &v);
+    const std::int8_t chosen[2] = {2, 1};
+    f.write("metadata/choice", choice, chosen, {2});
+    H5Tclose(choice);
   }
   const auto r = data::read_d4rl(path);
+  EXPECT_EQ(r.metadata_arrays.at("policy/fc0/weight").values, (std::vector<double>{0.5, -1, 2, 0.25}));
+  for (const char* skipped : {"sentinel", "unwritten", "choice"}) {
+    EXPECT_EQ(r.metadata_arrays.count(skipped), 0u) << skipped;
+    EXPECT_TRUE(std::any_of(r.arrays.begin(), r.arrays.end(),
+                            [&](const data::ArrayInfo& a) { return a.key == std::string("metadata/") + skipped; }))
+        << skipped << " is still listed";
+  }
   EXPECT_EQ(r.rows, 5);
   EXPECT_EQ(r.obs_dim, 17);
   EXPECT_FALSE(r.has_timeouts);
@@ -427,7 +450,8 @@ TEST(D4rl, MetadataArraysAreWrittenAsD4rlsPolicyGroupAndReadBack) {
   EXPECT_NE(refused(twice).find("metadata/iteration is given twice"), std::string::npos);
   auto short_values = d;
   short_values.metadata_arrays["policy/fc0/weight"].values.pop_back();
-  EXPECT_NE(refused(short_values).find("metadata/policy/fc0/weight holds 5 values, its shape 6"), std::string::npos);
+  EXPECT_NE(refused(short_values).find("metadata/policy/fc0/weight holds 5 values; its shape (2, 3) needs 6"),
+            std::string::npos);
   auto not_finite = d;
   not_finite.metadata_arrays["policy/fc0/bias"].values[1] = std::nan("");
   EXPECT_NE(refused(not_finite).find("metadata/policy/fc0/bias holds nan, which is not a finite float32"),

@@ -181,7 +181,7 @@ def test_home_dataset_lookup(tmp_path, d4rl_file, monkeypatch):
 def rlkit_policy(group):
     """D4RL's behaviour policy from a file's metadata/policy group, run as rlkit's
     TanhGaussianPolicy runs it (PyTorch (out, in) weights): the mean and log-std of u, a = tanh(u)."""
-    layers = sorted(k for k in group if k.startswith("fc"))
+    layers = sorted((k for k in group if k.startswith("fc")), key=lambda k: int(k[2:]))
     low, high = float(group["log_std_min"][()]), float(group["log_std_max"][()])
 
     def head(observations):

@@ -8,7 +8,6 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
-#include <utility>
 
 #include "collect/collect.h"
 #include "collect/rows.h"
@@ -128,9 +127,11 @@ void write_choice(const fs::path& dir, const std::string& kind, const PolicyChoi
 }  // namespace
 
 Selection select_policies(const SelectOptions& o, const std::function<void(const std::string&)>& progress) {
-  nlohmann::json summary = read_summary(o.run_dir);  // first: it names a directory that is not a finished run
-  const io::RunDirectoryLock lock(o.run_dir);         // not beside a collect train or another select of this run
-  return select_and_summarize(o, std::move(summary), lock, progress);
+  require(fs::is_directory(o.run_dir), o.run_dir + ": no such directory (an edac collect train run's --out)");
+  // First: a collect train still writing the run (collect.json not there yet, or removed by a
+  // --resume) is named as such, and another select of the run is refused.
+  const io::RunDirectoryLock lock(o.run_dir);
+  return select_and_summarize(o, read_summary(o.run_dir), lock, progress);
 }
 
 Selection select_and_summarize(const SelectOptions& o, nlohmann::json summary, const io::RunDirectoryLock& lock,

@@ -134,12 +134,18 @@ D4rlDataset read_d4rl_file(const std::string& path) {
     if (a.key.rfind("metadata/", 0) != 0) continue;
     if (auto text = r.scalar_text(a.key)) {
       ds.metadata[a.key.substr(9)] = *text;
-    } else if ((a.shape.size() == 1 || a.shape.size() == 2) && a.dtype != "string" && a.dtype != "other" &&
-               a.dtype != "bool" && std::all_of(a.shape.begin(), a.shape.end(), [](std::uint64_t d) { return d > 0; })) {
-      MetadataArray m;
-      const std::vector<float> values = r.floats(a.key, m.shape);
-      m.values.assign(values.begin(), values.end());
-      ds.metadata_arrays[a.key.substr(9)] = std::move(m);
+    } else if ((a.shape.size() == 1 || a.shape.size() == 2) &&
+               (a.dtype.rfind("float", 0) == 0 || a.dtype.rfind("int", 0) == 0 || a.dtype.rfind("uint", 0) == 0) &&
+               std::all_of(a.shape.begin(), a.shape.end(), [](std::uint64_t d) { return d > 0; })) {
+      // Nothing of training needs these: one that cannot be read as float32 (a value past
+      // float32's range, storage never written, the memory budget) is left out, not the file.
+      try {
+        MetadataArray m;
+        const std::vector<float> values = r.floats(a.key, m.shape);
+        m.values.assign(values.begin(), values.end());
+        ds.metadata_arrays[a.key.substr(9)] = std::move(m);
+      } catch (const Error&) {
+      }
     }
   }
   const DatasetName from_name = parse_dataset_name(path);
@@ -336,10 +342,14 @@ void check_metadata_keys(const std::string& path, const D4rlDataset& ds) {
     const std::string where = path + ": metadata/" + key;
     require(m.shape.size() <= 2, where + " has " + std::to_string(m.shape.size()) + " dimensions; at most 2 are written");
     std::uint64_t count = 1;
-    for (std::uint64_t d : m.shape) count *= d;
+    std::string shape;
+    for (std::uint64_t d : m.shape) {
+      count *= d;
+      shape += (shape.empty() ? "" : ", ") + std::to_string(d);
+    }
     require(count > 0, where + " has an empty dimension");
-    require(m.values.size() == count, where + " holds " + std::to_string(m.values.size()) + " values, its shape " +
-                                          std::to_string(count));
+    require(m.values.size() == count, where + " holds " + std::to_string(m.values.size()) + " values; its shape (" +
+                                          shape + ") needs " + std::to_string(count));
     for (double v : m.values) {
       const bool ok = m.type == MetadataArray::Type::int32
                           ? v == std::floor(v) && v >= INT32_MIN && v <= INT32_MAX

@@ -45,9 +45,11 @@ struct D4rlDataset {
   // metadata/* scalars as text (strings as they are, numbers printed), keyed below metadata/
   // ("algorithm", "policy/nonlinearity").
   std::map<std::string, std::string> metadata;
-  // metadata/* numeric arrays of 1 or 2 dimensions, read as float32 (read_d4rl), and numeric
-  // datasets to write, scalars among them. A key may be in one of the two maps only, and no key
-  // may be a group that holds another ("policy" beside "policy/fc0/weight").
+  // metadata/* numeric arrays of 1 or 2 dimensions, read as float32 (read_d4rl; one that cannot
+  // be is left out here, and still listed in `arrays`), and numeric datasets to write, scalars
+  // among them. Not a round trip: read_d4rl gives scalars as text in `metadata` and every array
+  // as float32. A key may be in one of the two maps only, and no key may be a group that holds
+  // another ("policy" beside "policy/fc0/weight").
   std::map<std::string, MetadataArray> metadata_arrays;
   std::vector<ArrayInfo> arrays;  // everything in the file, in walk order
   std::string env, kind, version;  // from metadata/env, metadata/kind or the file name; may be empty

@@ -53,12 +53,12 @@ try {
   const page = await browser.newPage({viewport: {width: 1280, height: 1000}});
   const pageErrors = [];
   page.on("pageerror", (e) => pageErrors.push(String(e)));
-  // Every animation frame's timestamp is made 30 ms older than the frame: a frame's timestamp is
+  // Every animation frame's timestamp is made 500 ms older than the frame: a frame's timestamp is
   // when it began, which can be before the click that started play (CI once played from step 0
-  // to step −1 and stopped); this makes that happen on every play.
+  // to step −1 and stopped); this makes that happen on every play, however slow the machine.
   await page.addInitScript(() => {
     const request = window.requestAnimationFrame.bind(window);
-    window.requestAnimationFrame = (callback) => request((now) => callback(now - 30));
+    window.requestAnimationFrame = (callback) => request((now) => callback(now - 500));
   });
   await page.goto(`http://127.0.0.1:${port}/`);
   const rows = page.locator("table.runs tbody tr");
