@@ -155,6 +155,7 @@ add_library(edac_engine STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/generated/presets.cpp
   src/collect/rows.cpp
   src/collect/online_sac.cpp
+  src/collect/d4rl_policy.cpp
   src/collect/datasets.cpp
   src/collect/select.cpp
   src/eval/actor_policy.cpp

@@ -18,6 +18,7 @@
 #include "env/environment.h"
 #include "nn/actor.h"
 #include "collect/collect.h"
+#include "collect/d4rl_policy.h"
 #include "policy/actor_file.h"
 #include "io/run_lock.h"
 #include "io/safetensors.h"
@@ -266,6 +267,50 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
       nn::actor_deterministic(actor, 1, obs, ws, action);
       for (int k = 0; k < 3; ++k) EXPECT_NEAR(std::tanh(mean[k]), action[k], 1e-5) << "row " << row << ", action " << k;
     }
+    // Read back from the file (edac dataset policy), it is the actor, bit for bit.
+    const collect::DatasetPolicy back = collect::policy_of_dataset(medium);
+    EXPECT_EQ(back.actor.params, actor.params);
+    EXPECT_EQ(back.actor.shape.sizes, actor.shape.sizes);
+    EXPECT_EQ(back.metadata.at("env"), "hopper");
+    EXPECT_EQ(back.metadata.at("d4rl_iteration"), medium.metadata.at("iteration"));
+    EXPECT_EQ(back.log_std_min, -5.0);
+    EXPECT_EQ(back.checked_rows, 1500);
+    // A file that names no bounds has rlkit's; the states where edac's clamp changes the policy
+    // are those whose raw log σ is outside [−5, 2].
+    auto rlkit_bounds = medium;
+    rlkit_bounds.metadata.erase("policy/log_std_min");
+    const collect::DatasetPolicy rlkit = collect::policy_of_dataset(rlkit_bounds);
+    EXPECT_EQ(rlkit.log_std_min, -20.0);
+    std::int64_t outside = 0;
+    for (std::int64_t row = 0; row < 1500; ++row) {
+      const float* obs = medium.observations.data() + row * 11;
+      const auto log_std =
+          layer("last_fc_log_std", layer("fc1", layer("fc0", std::vector<double>(obs, obs + 11), true), true), false);
+      outside += std::any_of(log_std.begin(), log_std.end(), [](double v) { return v < -5 || v > 2; });
+    }
+    EXPECT_EQ(rlkit.rows_outside_bounds, outside);
+    // What is not a policy edac runs is refused, naming the file and the key.
+    auto other = medium;
+    other.metadata["policy/nonlinearity"] = "tanh";
+    EXPECT_NE(error_of([&] { collect::policy_of_dataset(other); })
+                  .find("metadata/policy/nonlinearity is 'tanh'; edac's actors are relu"),
+              std::string::npos);
+    auto narrow = medium;
+    narrow.metadata_arrays["policy/fc1/bias"].shape = {31};
+    narrow.metadata_arrays["policy/fc1/bias"].values.pop_back();
+    EXPECT_NE(error_of([&] { collect::policy_of_dataset(narrow); })
+                  .find("metadata/policy/fc1/bias has shape (31); the file's observations (11) and actions (3) need (32)"),
+              std::string::npos);
+    auto headless = medium;
+    headless.metadata_arrays.erase("policy/last_fc_log_std/weight");
+    EXPECT_NE(error_of([&] { collect::policy_of_dataset(headless); })
+                  .find("metadata/policy/last_fc_log_std/weight is missing"),
+              std::string::npos);
+    auto broken = medium;
+    broken.metadata_arrays["policy/fc0/weight"].values[5] = std::nan("");
+    EXPECT_NE(error_of([&] { collect::policy_of_dataset(broken); })
+                  .find(o.out + ": metadata/policy/fc0/weight has a non-finite value at index 5"),
+              std::string::npos);
   }
   // Hopper terminates: terminal rows are unhealthy states, and never also timeouts.
   std::int64_t terminals = 0;
@@ -281,6 +326,7 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
   const auto me = data::read_d4rl(o.out);
   EXPECT_LE(me.rows, 3000);
   EXPECT_GT(me.rows, 1500);
+  EXPECT_NE(error_of([&] { collect::policy_of_dataset(me); }).find("has no behaviour policy"), std::string::npos);
 
   o.kind = "full-replay";
   o.out = (dir / "full.hdf5").string();

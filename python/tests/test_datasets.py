@@ -10,7 +10,7 @@ import pytest
 import edac
 import edac.compat.d4rl as d4rl
 import edac.compat.gym as gym
-from conftest import SOURCE_DIR
+from conftest import SOURCE_DIR, run_edac
 
 
 def d4rl_qlearning_reference(dataset, terminate_on_end=False, max_episode_steps=1000):
@@ -217,6 +217,12 @@ def test_medium_file_holds_its_behaviour_policy_as_d4rl_does(medium_dataset):
         assert ours["metadata/policy/nonlinearity"] == "relu"
     shipped = edac.Policy.load(os.path.join(SOURCE_DIR, "policies", "halfcheetah", policy_file))
     assert iteration == int(shipped.metadata["steps"]) // 1000
+    # edac dataset policy: the file's policy as an actor file, acting as the shipped one.
+    extracted = os.path.join(os.path.dirname(medium_dataset), "extracted-medium.safetensors")
+    run_edac("dataset", "policy", medium_dataset, "--out", extracted, "--overwrite")
+    policy = edac.Policy.load(extracted)
+    assert policy.metadata["env"] == "halfcheetah" and policy.metadata["d4rl_iteration"] == str(iteration)
+    assert np.array_equal(policy.act(observations), shipped.act(observations))
     np.testing.assert_allclose(np.tanh(mean), shipped.act(observations), atol=1e-5)
     # log π(a|s) = Σ log N(atanh a; μ, σ) − log(1 − a² + 1e-6); atanh loses digits near ±1, so
     # only actions inside ±0.99 are compared.

@@ -11,12 +11,16 @@
 #include <vector>
 
 #include "cli/command.h"
+#include "collect/d4rl_policy.h"
+#include "collect/rows.h"
 #include "core/error.h"
 #include "data/d4rl.h"
 #include "data/dataset.h"
 #include "data/published.h"
 #include "data/transitions.h"
 #include "env/environment.h"
+#include "nn/actor.h"
+#include "policy/actor_file.h"
 #include "train/dataset.h"
 
 namespace edac::cli {
@@ -192,6 +196,35 @@ std::shared_ptr<DatasetArgs> add_file_and_env(CLI::App& cmd) {
   return a;
 }
 
+struct PolicyArgs {
+  std::string file, out;
+  bool overwrite = false;
+};
+
+// `dataset policy`: a D4RL medium or expert file's behaviour policy as an edac actor file, for
+// edac eval, act, collect dataset --medium-policy and edac.Policy.
+int run_dataset_policy(const PolicyArgs& o) {
+  const data::D4rlDataset ds = data::read_d4rl(o.file);
+  const collect::DatasetPolicy p = collect::policy_of_dataset(ds);
+  collect::prepare_output(o.out, false, o.overwrite);
+  policy::save_actor(o.out, p.actor, p.metadata);
+  std::string hidden;
+  for (std::size_t l = 1; l + 1 < p.actor.shape.sizes.size(); ++l)
+    hidden += (hidden.empty() ? "" : ",") + std::to_string(p.actor.shape.sizes[l]);
+  std::printf("%s: its behaviour policy (obs %d, hidden %s, act %d%s) -> %s\n", o.file.c_str(), p.actor.obs_dim,
+              hidden.c_str(), p.actor.act_dim,
+              p.metadata.count("d4rl_iteration") ? (", iteration " + p.metadata.at("d4rl_iteration")).c_str() : "",
+              o.out.c_str());
+  if (p.log_std_min != nn::kLogStdMin || p.log_std_max != nn::kLogStdMax)
+    std::printf("  its log sigma is clamped to [%g, %g], edac's actors' to [%g, %g]: deterministic actions "
+                "(edac eval) are the same; sampled ones (edac collect dataset) differ at %lld of the file's first "
+                "%lld states (%.1f %%)\n",
+                p.log_std_min, p.log_std_max, nn::kLogStdMin, nn::kLogStdMax, static_cast<long long>(p.rows_outside_bounds),
+                static_cast<long long>(p.checked_rows),
+                p.checked_rows > 0 ? 100.0 * static_cast<double>(p.rows_outside_bounds) / static_cast<double>(p.checked_rows) : 0.0);
+  return 0;
+}
+
 }  // namespace
 
 void add_dataset_commands(CLI::App& root, Commands& out) {
@@ -208,6 +241,14 @@ void add_dataset_commands(CLI::App& root, Commands& out) {
   CLI::App* validate = dataset_cmd->add_subcommand("validate", "Check keys, lengths, dims and values");
   auto validate_args = add_file_and_env(*validate);
   out.push_back({validate, [validate_args] { return run_dataset_validate(*validate_args); }});
+
+  CLI::App* policy_cmd = dataset_cmd->add_subcommand(
+      "policy", "Write a medium or expert file's behaviour policy (metadata/policy/, D4RL's layout) as an edac actor file");
+  auto policy_args = std::make_shared<PolicyArgs>();
+  policy_cmd->add_option("file", policy_args->file, "A D4RL-format medium or expert file")->required();
+  policy_cmd->add_option("--out", policy_args->out, "The actor file to write (.safetensors)")->required();
+  policy_cmd->add_flag("--overwrite", policy_args->overwrite, "Replace an existing --out");
+  out.push_back({policy_cmd, [policy_args] { return run_dataset_policy(*policy_args); }});
 }
 
 }  // namespace edac::cli

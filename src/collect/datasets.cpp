@@ -1,4 +1,5 @@
 #include "collect/collect.h"
+#include "collect/d4rl_policy.h"
 #include "collect/rows.h"
 
 #include <chrono>
@@ -10,7 +11,6 @@
 #include "algo/sac_n.h"
 #include "core/data_file.h"
 #include "core/error.h"
-#include "core/number_text.h"
 #include "core/text.h"
 #include "core/thread_pool.h"
 #include "data/d4rl.h"
@@ -49,52 +49,6 @@ BehaviourPolicy load_behaviour_policy(const std::string& path, const env::EnvSpe
                 std::to_string(p.actor.act_dim) + ", but " + s.name + " has " + std::to_string(s.obs_dim) + " / " +
                 std::to_string(s.act_dim));
   return p;
-}
-
-// The behaviour policy inside the dataset, as D4RL's medium and expert files hold theirs:
-// rlkit's TanhGaussianPolicy under metadata/policy/, PyTorch (out, in) weights, so that code
-// reading D4RL's policies reads ours (docs/d4rl.md#behaviour-policy-metadata). Beside them the
-// log-std bounds, which rlkit has as [−20, 2] and edac's actors as [−5, 2], and
-// metadata/iteration as rlkit counts it: one iteration per 1000 environment steps.
-void add_policy_metadata(data::D4rlDataset& out, const BehaviourPolicy& policy) {
-  const io::TensorFile tensors = policy::actor_tensors(policy.actor);
-  // A bias as it is; a weight from edac's [in, out] to rlkit's (out, in).
-  auto put = [&](const std::string& key, const io::Tensor& t) {
-    data::MetadataArray m;
-    if (t.shape.size() == 1) {
-      m.shape = {static_cast<std::uint64_t>(t.shape[0])};
-      m.values.assign(t.values.begin(), t.values.end());
-    } else {
-      const std::int64_t in = t.shape[0], out_dim = t.shape[1];
-      m.shape = {static_cast<std::uint64_t>(out_dim), static_cast<std::uint64_t>(in)};
-      m.values.assign(t.values.size(), 0.0);
-      for (std::int64_t i = 0; i < in; ++i)
-        for (std::int64_t o = 0; o < out_dim; ++o) m.values[o * in + i] = t.values[i * out_dim + o];
-    }
-    out.metadata_arrays["policy/" + key] = std::move(m);
-  };
-  const int layers = static_cast<int>(policy.actor.shape.sizes.size()) - 2;
-  for (int l = 0; l < layers; ++l) {
-    const std::string edac_name = "actor.hidden." + std::to_string(l), rlkit_name = "fc" + std::to_string(l);
-    put(rlkit_name + "/weight", tensors.tensors.at(edac_name + ".weight"));
-    put(rlkit_name + "/bias", tensors.tensors.at(edac_name + ".bias"));
-  }
-  for (const auto& [edac_name, rlkit_name] : {std::pair{"actor.mean", "last_fc"}, {"actor.log_std", "last_fc_log_std"}}) {
-    put(std::string(rlkit_name) + "/weight", tensors.tensors.at(std::string(edac_name) + ".weight"));
-    put(std::string(rlkit_name) + "/bias", tensors.tensors.at(std::string(edac_name) + ".bias"));
-  }
-  out.metadata["policy/nonlinearity"] = "relu";
-  out.metadata["policy/output_distribution"] = "tanh_gaussian";
-  out.metadata_arrays["policy/log_std_min"] = {data::MetadataArray::Type::float32, {}, {nn::kLogStdMin}};
-  out.metadata_arrays["policy/log_std_max"] = {data::MetadataArray::Type::float32, {}, {nn::kLogStdMax}};
-  if (policy.actor.max_action != 1.0f)  // rlkit's policies act in [−1, 1]
-    out.metadata_arrays["policy/max_action"] = {data::MetadataArray::Type::float32, {}, {policy.actor.max_action}};
-  // (A policy trained elsewhere may have no steps: then no iteration, as it is unknown.)
-  const auto steps = policy.metadata.find("steps");
-  double n = 0;
-  if (steps != policy.metadata.end() && read_finite_number(steps->second, n) && n >= 0 && n == std::floor(n) &&
-      n < 1e12)
-    out.metadata_arrays["iteration"] = {data::MetadataArray::Type::int32, {}, {std::floor(n / 1000)}};
 }
 
 // Whole episodes until `size` rows, then cut; episode j from episode_seed(seed, j), so the
@@ -179,7 +133,7 @@ CollectDatasetResult collect_dataset(const CollectDatasetOptions& o) {
       out.metadata["policy_file"] = fs::path(policy->path).filename().string();
       if (policy->metadata.count("eval_return")) out.metadata["policy_return"] = policy->metadata["eval_return"];
       if (policy->metadata.count("steps")) out.metadata["policy_steps"] = policy->metadata["steps"];
-      add_policy_metadata(out, *policy);
+      add_policy_metadata(out, policy->actor, policy->metadata);
     }
   } else if (o.kind == "medium-expert") {
     const BehaviourPolicy medium = load_behaviour_policy(policy_for(o.medium_policy, "medium"), spec);
