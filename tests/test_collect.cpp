@@ -286,7 +286,7 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
       const float* obs = medium.observations.data() + row * 11;
       const auto log_std =
           layer("last_fc_log_std", layer("fc1", layer("fc0", std::vector<double>(obs, obs + 11), true), true), false);
-      outside += std::any_of(log_std.begin(), log_std.end(), [](double v) { return v < -5 || v > 2; });
+      outside += std::any_of(log_std.begin(), log_std.end(), [](double v) { return v < -5; });  // both clamp at 2
     }
     EXPECT_EQ(rlkit.rows_outside_bounds, outside);
     // What is not a policy edac runs is refused, naming the file and the key.
@@ -299,7 +299,23 @@ TEST(CollectDataset, PolicyKindsMediumExpertAndReplays) {
     narrow.metadata_arrays["policy/fc1/bias"].shape = {31};
     narrow.metadata_arrays["policy/fc1/bias"].values.pop_back();
     EXPECT_NE(error_of([&] { collect::policy_of_dataset(narrow); })
-                  .find("metadata/policy/fc1/bias has shape (31); the file's observations (11) and actions (3) need (32)"),
+                  .find("metadata/policy/fc1/bias has shape (31); its weight's 32 rows need (32)"),
+              std::string::npos);
+    auto gap = medium;
+    gap.metadata_arrays["policy/fc3/weight"] = gap.metadata_arrays["policy/fc1/weight"];
+    EXPECT_NE(error_of([&] { collect::policy_of_dataset(gap); })
+                  .find("metadata/policy/fc3/weight follows no metadata/policy/fc2/weight"),
+              std::string::npos);
+    auto wrong_input = medium;
+    wrong_input.obs_dim = 12;
+    EXPECT_NE(error_of([&] { collect::policy_of_dataset(wrong_input); })
+                  .find("metadata/policy/fc0/weight has shape (32, 11); its 32 rows and the file's observations (12) "
+                        "as inputs need (32, 12)"),
+              std::string::npos);
+    auto short_values = medium;
+    short_values.metadata_arrays["policy/last_fc/bias"].values.pop_back();
+    EXPECT_NE(error_of([&] { collect::policy_of_dataset(short_values); })
+                  .find("metadata/policy/last_fc/bias holds 2 values, not its shape's 3"),
               std::string::npos);
     auto headless = medium;
     headless.metadata_arrays.erase("policy/last_fc_log_std/weight");

@@ -120,6 +120,23 @@ class Env(_EnvBasics, _edac._Env):
         return f"<edac.Env {self.spec.id}>"
 
 
+def _autoreset_mode(mode):
+    """The engine's name of an autoreset mode ("same-step", "next-step"; Gymnasium's
+    AutoresetMode, or its value "SameStep" / "NextStep", also taken) and what
+    metadata["autoreset_mode"] holds: Gymnasium's AutoresetMode where Gymnasium 1.1 or later is
+    installed, which its vector wrappers require, else the name."""
+    value = getattr(mode, "value", mode)
+    if not isinstance(value, str):
+        raise TypeError(f"autoreset_mode must be 'same-step' or 'next-step', not {type(mode).__name__}")
+    name = {"SameStep": "same-step", "NextStep": "next-step"}.get(value, value)
+    try:
+        from gymnasium.vector import AutoresetMode
+    except (ImportError, AttributeError):
+        return name, name
+    tags = {"same-step": AutoresetMode.SAME_STEP, "next-step": AutoresetMode.NEXT_STEP}
+    return name, tags.get(name, name)
+
+
 class VectorEnv(_EnvBasics, _edac._VectorEnv):
     """num_envs copies stepped together on worker threads with the GIL released.
 
@@ -137,7 +154,8 @@ class VectorEnv(_EnvBasics, _edac._VectorEnv):
 
     def __init__(self, id, num_envs, threads=0, render_mode=None, width=480, height=480, autoreset_mode="same-step"):
         self.render_mode, self.width, self.height = _render_settings(render_mode, width, height)
-        super().__init__(id, num_envs, threads, autoreset_mode)
+        mode, mode_tag = _autoreset_mode(autoreset_mode)
+        super().__init__(id, num_envs, threads, mode)
         self.constants = self._spec
         self.spec = EnvSpec(id=id, max_episode_steps=self.constants["max_episode_steps"])
         self.single_observation_space, self.single_action_space = _spaces(self.constants)
@@ -146,7 +164,7 @@ class VectorEnv(_EnvBasics, _edac._VectorEnv):
         single = self.single_action_space
         self.action_space = Box(np.broadcast_to(single.low, (n,) + single.shape),
                                 np.broadcast_to(single.high, (n,) + single.shape), (n,) + single.shape, np.float32)
-        self.metadata = {"render_modes": ["rgb_array"], "autoreset_mode": autoreset_mode,
+        self.metadata = {"render_modes": ["rgb_array"], "autoreset_mode": mode_tag,
                          "render_fps": round(1 / self.constants["dt"])}
 
     def render(self):

@@ -51,6 +51,7 @@ struct NewArray {
     data = py::detail::array_proxy(a)->data;
   }
   double* doubles() const { return static_cast<double*>(data); }
+  std::int64_t* int64s() const { return static_cast<std::int64_t*>(data); }
   bool* bools() const { return static_cast<bool*>(data); }
 };
 
@@ -68,7 +69,8 @@ struct VectorInfoKeys {
   py::str has_reward_forward = mask_key(k.reward_forward), has_reward_healthy = mask_key(k.reward_healthy),
           has_reward_ctrl = mask_key(k.reward_ctrl), has_x_position_before = mask_key(k.x_position_before),
           has_x_position = mask_key(k.x_position), has_x_velocity = mask_key(k.x_velocity),
-          has_unstable = mask_key(k.unstable), has_final_observation = mask_key(final_observation),
+          has_unstable = mask_key(k.unstable), has_elapsed_steps = mask_key(k.elapsed_steps),
+          has_final_observation = mask_key(final_observation),
           has_final_info = mask_key(final_info), has_episode_seed = mask_key(episode_seed);
   py::object empty_array = py::module_::import("numpy").attr("empty");  // final_info's object array
 };
@@ -195,11 +197,12 @@ class VectorEnv {
     const std::size_t D = static_cast<std::size_t>(spec().obs_dim);
     // All actions are checked before any env steps, so a refusal leaves every env as it was.
     const CheckedArray<double> a = double_input(actions, "actions", {n, A}, /*finite=*/true);
-    constexpr int F = py::detail::npy_api::NPY_DOUBLE_, B = py::detail::npy_api::NPY_BOOL_;
+    constexpr int F = py::detail::npy_api::NPY_DOUBLE_, B = py::detail::npy_api::NPY_BOOL_,
+                  I = py::detail::npy_api::NPY_INT64_;
     const Py_intptr_t rows = n, cols = static_cast<Py_intptr_t>(D);
     const NewArray obs(F, {rows, cols}), final_obs(F, {rows, cols}), reward(F, {rows}), forward(F, {rows}),
         healthy(F, {rows}), ctrl(F, {rows}), x_before(F, {rows}), x_after(F, {rows}), terminated(B, {rows}),
-        truncated(B, {rows}), unstable(B, {rows}), ended(B, {rows}), stepped(B, {rows});
+        truncated(B, {rows}), unstable(B, {rows}), ended(B, {rows}), stepped(B, {rows}), elapsed(I, {rows});
     std::vector<int> final_steps(static_cast<std::size_t>(n), 0);  // an ended episode's length
     std::vector<std::uint64_t> reset_seeds(static_cast<std::size_t>(n), 0);  // next-step: the new episodes' seeds
     const bool next_step = autoreset_ == Autoreset::next_step;
@@ -213,6 +216,7 @@ class VectorEnv {
           std::copy(o.begin(), o.end(), obs.doubles() + i * D);
           reward.doubles()[i] = forward.doubles()[i] = healthy.doubles()[i] = ctrl.doubles()[i] = 0;
           x_before.doubles()[i] = x_after.doubles()[i] = 0;
+          elapsed.int64s()[i] = 0;
           terminated.bools()[i] = truncated.bools()[i] = unstable.bools()[i] = ended.bools()[i] = false;
           stepped.bools()[i] = false;
           ended_[i] = 0;
@@ -230,6 +234,7 @@ class VectorEnv {
         ctrl.doubles()[i] = -r.terms.ctrl_cost;
         x_before.doubles()[i] = r.x_before;
         x_after.doubles()[i] = r.x_after;
+        elapsed.int64s()[i] = envs_[i]->elapsed_steps();  // before a same-step reset: the episode's length
         if (next_step) {
           ended_[i] = r.done();  // reset at the copy's next step; this one returns the last observation
         } else {
@@ -268,6 +273,8 @@ class VectorEnv {
       set_item(info, v.has_x_velocity, has);
       set_item(info, k.unstable, unstable.array);
       set_item(info, v.has_unstable, has);
+      set_item(info, k.elapsed_steps, elapsed.array);
+      set_item(info, v.has_elapsed_steps, has);
     }
     if (next_step) {
       if (num_stepped < n) {

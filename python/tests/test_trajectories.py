@@ -97,6 +97,7 @@ def test_make_vec_next_step_autoreset_is_gymnasium_1s():
                 assert r == rewards[i] and term == terminated[i] and trunc == truncated[i]
                 assert info["_reward_forward"][i] and info["reward_forward"][i] == single_info["reward_forward"]
                 assert info["x_position"][i] == single_info["x_position"]
+                assert info["elapsed_steps"][i] == single_info["elapsed_steps"]
                 assert "_episode_seed" not in info or not info["_episode_seed"][i]
                 pending[i] = bool(term or trunc)
                 ends += pending[i]

@@ -67,11 +67,40 @@ def test_info_has_gymnasiums_vector_layout():
     vec.reset(seed=0)
     _, rewards, _, _, info = vec.step(np.zeros((2, 3)))
     for key in ["reward_forward", "reward_healthy", "reward_ctrl", "x_position_before", "x_position", "x_velocity",
-                "unstable", "final_observation", "final_info"]:
+                "unstable", "elapsed_steps", "final_observation", "final_info"]:
         assert info[key].shape[0] == 2 and info["_" + key].shape == (2,) and info["_" + key].dtype == np.bool_
     assert info["_reward_forward"].all() and not info["_final_observation"].any() and not info["_final_info"].any()
     assert info["final_info"].dtype == object and list(info["final_info"]) == [None, None]
     assert np.array_equal(rewards, info["reward_forward"] + info["reward_healthy"] + info["reward_ctrl"])
+    assert info["elapsed_steps"].dtype == np.int64 and list(info["elapsed_steps"]) == [1, 1]
+
+
+def test_autoreset_mode_is_gymnasiums_enum_where_gymnasium_has_one(monkeypatch):
+    """Gymnasium 1.1's vector wrappers check metadata["autoreset_mode"] is an AutoresetMode;
+    without Gymnasium it is the mode's name. (A stand-in module: Gymnasium is not installed here.)"""
+    import enum
+    import sys
+    import types
+
+    assert edac.make_vec("hopper", 1, autoreset_mode="next-step").metadata["autoreset_mode"] == "next-step"
+
+    class AutoresetMode(enum.Enum):
+        NEXT_STEP = "NextStep"
+        SAME_STEP = "SameStep"
+        DISABLED = "Disabled"
+
+    gymnasium = types.ModuleType("gymnasium")
+    gymnasium.vector = types.ModuleType("gymnasium.vector")
+    gymnasium.vector.AutoresetMode = AutoresetMode
+    monkeypatch.setitem(sys.modules, "gymnasium", gymnasium)
+    monkeypatch.setitem(sys.modules, "gymnasium.vector", gymnasium.vector)
+    assert edac.make_vec("hopper", 1, autoreset_mode="next-step").metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+    vec = edac.make_vec("hopper", 1, autoreset_mode=AutoresetMode.SAME_STEP)
+    assert vec.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
+    with pytest.raises(edac.Error, match="autoreset_mode 'Disabled' is not one of"):
+        edac.make_vec("hopper", 1, autoreset_mode=AutoresetMode.DISABLED)
+    with pytest.raises(TypeError, match="autoreset_mode must be"):
+        edac.make_vec("hopper", 1, autoreset_mode=1)
 
 
 def test_results_are_not_overwritten_by_later_steps():

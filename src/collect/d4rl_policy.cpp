@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "core/error.h"
@@ -84,12 +85,19 @@ DatasetPolicy policy_of_dataset(const data::D4rlDataset& ds) {
     if (it != ds.metadata.end() && it->second != want)
       fail(std::string("metadata/policy/") + key + " is '" + printable(it->second) + "'; edac's actors are " + want);
   }
-  auto array = [&](const std::string& key, const std::vector<std::uint64_t>& shape) -> const data::MetadataArray& {
+  // `why`: what sets the expected shape, for the message.
+  auto array = [&](const std::string& key, const std::vector<std::uint64_t>& shape,
+                   const std::string& why) -> const data::MetadataArray& {
     const auto it = arrays.find("policy/" + key);
     if (it == arrays.end()) fail("metadata/policy/" + key + " is missing");
     if (it->second.shape != shape)
-      fail("metadata/policy/" + key + " has shape " + shape_text(it->second.shape) + "; the file's observations (" +
-           std::to_string(ds.obs_dim) + ") and actions (" + std::to_string(ds.act_dim) + ") need " + shape_text(shape));
+      fail("metadata/policy/" + key + " has shape " + shape_text(it->second.shape) + "; " + why + " need " +
+           shape_text(shape));
+    std::uint64_t count = 1;
+    for (std::uint64_t d : shape) count *= d;
+    if (it->second.values.size() != count)
+      fail("metadata/policy/" + key + " holds " + std::to_string(it->second.values.size()) + " values, not its shape's " +
+           std::to_string(count));
     const auto& values = it->second.values;
     const auto bad = std::find_if(values.begin(), values.end(), [](double v) { return !std::isfinite(v); });
     if (bad != values.end())
@@ -107,23 +115,39 @@ DatasetPolicy policy_of_dataset(const data::D4rlDataset& ds) {
   io::TensorFile f;
   std::vector<int> hidden;
   std::uint64_t in = static_cast<std::uint64_t>(ds.obs_dim);
-  for (int l = 0; arrays.count("policy/fc" + std::to_string(l) + "/weight"); ++l) {
+  std::string in_is = "the file's observations (" + std::to_string(ds.obs_dim) + ")";
+  int layers = 0;
+  while (arrays.count("policy/fc" + std::to_string(layers) + "/weight")) ++layers;
+  for (const auto& entry : arrays) {  // a layer after a gap would be dropped without a word
+    int l = -1;
+    char slash = 0;
+    if (std::sscanf(entry.first.c_str(), "policy/fc%d%c", &l, &slash) == 2 && slash == '/' && l >= layers)
+      fail("metadata/" + entry.first + " follows no metadata/policy/fc" + std::to_string(l - 1) +
+           "/weight: the hidden layers must be fc0, fc1, … without a gap");
+  }
+  for (int l = 0; l < layers; ++l) {
     const std::string rlkit_name = "fc" + std::to_string(l), edac_name = "actor.hidden." + std::to_string(l);
     const auto& given = arrays.at("policy/" + rlkit_name + "/weight");
-    const std::uint64_t width = given.shape.empty() ? 0 : given.shape[0];
-    const auto& w = array(rlkit_name + "/weight", {width, in});
-    const auto& b = array(rlkit_name + "/bias", {width});
+    const std::uint64_t width = given.shape.size() == 2 ? given.shape[0] : 0;
+    if (given.shape.size() == 2 && (width < 1 || width > (1u << 24)))
+      fail("metadata/policy/" + rlkit_name + "/weight has " + std::to_string(width) +
+           " rows: a layer's width is 1 to 16777216");
+    const auto& w = array(rlkit_name + "/weight", {width, in},
+                          "its " + std::to_string(width) + " rows and " + in_is + " as inputs");
+    const auto& b = array(rlkit_name + "/bias", {width}, "its weight's " + std::to_string(width) + " rows");
     f.tensors[edac_name + ".weight"] = {{static_cast<std::int64_t>(in), static_cast<std::int64_t>(width)},
                                         transposed<double, float>(w.values, width, in)};
     f.tensors[edac_name + ".bias"] = {{static_cast<std::int64_t>(width)}, {b.values.begin(), b.values.end()}};
     hidden.push_back(static_cast<int>(width));
     in = width;
+    in_is = "metadata/policy/" + rlkit_name + "'s " + std::to_string(width) + " outputs";
   }
-  if (hidden.empty()) array("fc0/weight", {0, in});  // names what is missing
+  if (hidden.empty()) fail("metadata/policy/fc0/weight is missing");
   const auto act = static_cast<std::uint64_t>(ds.act_dim);
+  const std::string head_why = in_is + " and the file's actions (" + std::to_string(ds.act_dim) + ")";
   for (const auto& [rlkit_name, edac_name] : kHeads) {
-    const auto& w = array(std::string(rlkit_name) + "/weight", {act, in});
-    const auto& b = array(std::string(rlkit_name) + "/bias", {act});
+    const auto& w = array(std::string(rlkit_name) + "/weight", {act, in}, head_why);
+    const auto& b = array(std::string(rlkit_name) + "/bias", {act}, "the file's actions");
     f.tensors[std::string(edac_name) + ".weight"] = {{static_cast<std::int64_t>(in), static_cast<std::int64_t>(act)},
                                                      transposed<double, float>(w.values, act, in)};
     f.tensors[std::string(edac_name) + ".bias"] = {{static_cast<std::int64_t>(act)}, {b.values.begin(), b.values.end()}};
@@ -140,13 +164,17 @@ DatasetPolicy policy_of_dataset(const data::D4rlDataset& ds) {
   p.actor = policy::actor_from_tensors(f, ds.path + " (metadata/policy/)");
   p.log_std_min = scalar("log_std_min", -20.0);  // rlkit's, unless the file names its own
   p.log_std_max = scalar("log_std_max", 2.0);
+  if (!(p.log_std_min <= p.log_std_max))
+    fail("metadata/policy/log_std_min (" + format_number(p.log_std_min) + ") is above log_std_max (" +
+         format_number(p.log_std_max) + ")");
   if (!ds.env.empty()) p.metadata["env"] = ds.env;
   if (!ds.kind.empty()) p.metadata["kind"] = ds.kind;
   p.metadata["source"] = ds.path;
   if (ds.metadata.count("iteration")) p.metadata["d4rl_iteration"] = ds.metadata.at("iteration");
   p.metadata["source_log_std_bounds"] = format_number(p.log_std_min) + "," + format_number(p.log_std_max);
 
-  // Where edac's bounds change the policy: raw log σ outside [−5, 2] at the file's own states.
+  // Where edac's bounds change the policy: the raw log σ clamped to the file's bounds and to
+  // edac's differ, at the file's own states.
   p.checked_rows = std::min<std::int64_t>(ds.rows, 2000);
   if (p.checked_rows > 0) {
     const int B = static_cast<int>(p.checked_rows), A = ds.act_dim;
@@ -156,8 +184,8 @@ DatasetPolicy policy_of_dataset(const data::D4rlDataset& ds) {
     for (int r = 0; r < B; ++r) {
       bool outside = false;
       for (int k = 0; k < A; ++k) {
-        const float raw = ws.head[static_cast<std::size_t>(r) * 2 * A + A + k];
-        outside = outside || raw < nn::kLogStdMin || raw > nn::kLogStdMax;
+        const double raw = ws.head[static_cast<std::size_t>(r) * 2 * A + A + k];
+        outside = outside || std::clamp(raw, p.log_std_min, p.log_std_max) != std::clamp(raw, nn::kLogStdMin, nn::kLogStdMax);
       }
       p.rows_outside_bounds += outside;
     }

@@ -22,9 +22,9 @@ struct DatasetPolicy {
   nn::TanhGaussianActor<float> actor;
   std::map<std::string, std::string> metadata;  // for the actor file: env, source, iteration …
   double log_std_min = -20, log_std_max = 2;    // the file's bounds (rlkit's when it names none)
-  // Of the first `checked_rows` observations of the file, those where the policy's raw log σ
-  // is outside edac's [−5, 2] in some dimension: there edac's sampled actions are not rlkit's
-  // (deterministic actions, tanh(mean), are the same everywhere).
+  // Of the first `checked_rows` observations of the file, those where the policy's raw log σ,
+  // clamped to the file's bounds and to edac's [−5, 2], differs in some dimension: there edac's
+  // sampled actions are not the file's policy's (deterministic ones, tanh(mean), are the same).
   std::int64_t checked_rows = 0, rows_outside_bounds = 0;
 };
 
