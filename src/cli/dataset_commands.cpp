@@ -80,6 +80,8 @@ int run_dataset_info(const DatasetArgs& o) {
   const double normalized = spec ? env::normalized_score(*spec, stats.mean) : 0.0;
   nlohmann::json arrays = nlohmann::json::object();
   for (const auto& a : ds.arrays) arrays[a.key] = {{"shape", a.shape}, {"dtype", a.dtype}};
+  // D4RL's medium and expert files (and ours) hold the policy that made them: dataset policy reads it.
+  const bool has_behaviour_policy = ds.metadata_arrays.count("policy/fc0/weight") > 0;
   const std::string name = d4rl_name(ds, spec);
   const data::PublishedDataset* published = name.empty() ? nullptr : data::published_d4rl(name);
   if (o.compare_d4rl && !published)
@@ -109,7 +111,8 @@ int run_dataset_info(const DatasetArgs& o) {
                      {"min_return", stats.min},
                      {"max_return", stats.max},
                      {"arrays", arrays},
-                     {"metadata", ds.metadata}};
+                     {"metadata", ds.metadata},
+                     {"has_behaviour_policy", has_behaviour_policy}};
     if (spec) {
       j["normalized_score"] = normalized;
       j["min_normalized_score"] = env::normalized_score(*spec, stats.min);
@@ -185,6 +188,9 @@ int run_dataset_info(const DatasetArgs& o) {
     for (auto d : a.shape) shape += (shape.empty() ? "" : ", ") + std::to_string(d);
     std::printf("    %-*s %-8s (%s)\n", key_width, a.key.c_str(), a.dtype.c_str(), shape.c_str());
   }
+  if (has_behaviour_policy)
+    std::printf("  its behaviour policy is in metadata/policy/: edac dataset policy %s --out ACTOR.safetensors\n",
+                o.file.c_str());
   return 0;
 }
 
