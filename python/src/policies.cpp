@@ -12,7 +12,9 @@
 
 #include "arrays.h"
 #include "bindings.h"
+#include "collect/d4rl_policy.h"
 #include "core/text.h"
+#include "data/d4rl.h"
 #include "errors.h"
 #include "kernel_threads.h"
 #include "nn/actor.h"
@@ -33,6 +35,14 @@ class PyPolicy {
     std::map<std::string, std::string> metadata;
     auto actor = reading(path, [&] { return policy::load_actor(path, &metadata); });
     return PyPolicy(std::move(actor), std::move(metadata));
+  }
+
+  // A D4RL-format medium or expert file's behaviour policy (metadata/policy/, rlkit's layout),
+  // as `edac dataset policy` writes it.
+  static PyPolicy from_dataset(const std::filesystem::path& file) {
+    const std::string path = file.string();
+    collect::DatasetPolicy p = reading(path, [&] { return collect::policy_of_dataset(data::read_d4rl(path)); });
+    return PyPolicy(std::move(p.actor), std::move(p.metadata));
   }
 
   // Arrays named as in an actor file (actor.hidden.{l}.weight [in, out], ...); obs_dim,
@@ -149,6 +159,9 @@ void bind_policies(py::module_& m) {
   py::class_<PyPolicy>(m, "Policy", "A trained actor: deterministic actions max_action · tanh(μ(s))")
       .def_static("load", &PyPolicy::load, py::arg("path"),
                   "An actor file (edac collect train, edac export, Policy.save) or a training checkpoint")
+      .def_static("from_dataset", &PyPolicy::from_dataset, py::arg("path"),
+                  "The behaviour policy a D4RL-format medium or expert file holds in metadata/policy/ "
+                  "(D4RL's files and edac's; as `edac dataset policy` writes it)")
       .def_static("from_arrays", &PyPolicy::from_arrays, py::arg("arrays"),
                   py::arg("metadata") = std::map<std::string, std::string>{},
                   "An actor from a dict of float32/float64 arrays named as in an actor file (see to_arrays); "

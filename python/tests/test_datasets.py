@@ -223,6 +223,11 @@ def test_medium_file_holds_its_behaviour_policy_as_d4rl_does(medium_dataset):
     policy = edac.Policy.load(extracted)
     assert policy.metadata["env"] == "halfcheetah" and policy.metadata["d4rl_iteration"] == str(iteration)
     assert np.array_equal(policy.act(observations), shipped.act(observations))
+    # The same from Python, without a file between.
+    direct = edac.Policy.from_dataset(medium_dataset)
+    assert direct.to_arrays().keys() == shipped.to_arrays().keys()
+    for key, array in direct.to_arrays().items():
+        assert np.array_equal(array, shipped.to_arrays()[key]), key
     np.testing.assert_allclose(np.tanh(mean), shipped.act(observations), atol=1e-5)
     # log π(a|s) = Σ log N(atanh a; μ, σ) − log(1 − a² + 1e-6); atanh loses digits near ±1, so
     # only actions inside ±0.99 are compared.
@@ -232,3 +237,12 @@ def test_medium_file_holds_its_behaviour_policy_as_d4rl_does(medium_dataset):
     gaussian = -0.5 * ((u - mean) / np.exp(log_std)) ** 2 - log_std - 0.5 * np.log(2 * np.pi)
     recomputed = np.sum(gaussian - np.log(1 - actions**2 + 1e-6), axis=1)
     np.testing.assert_allclose(recomputed[inside], log_probs[inside], rtol=1e-3, atol=1e-3)
+
+
+def test_a_dataset_without_a_behaviour_policy_is_refused(d4rl_file, tmp_path):
+    with pytest.raises(edac.Error, match=r"metadata/policy/fc0/bias is missing"):
+        edac.Policy.from_dataset(d4rl_file)  # one layer of a policy: named by its missing key
+    path = tmp_path / "hopper_random-v2.hdf5"
+    run_edac("collect", "dataset", "hopper", "random", "--size", 1200, "--out", path)
+    with pytest.raises(edac.Error, match="has no behaviour policy"):
+        edac.Policy.from_dataset(path)
