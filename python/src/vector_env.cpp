@@ -200,12 +200,13 @@ class VectorEnv {
     constexpr int F = py::detail::npy_api::NPY_DOUBLE_, B = py::detail::npy_api::NPY_BOOL_,
                   I = py::detail::npy_api::NPY_INT64_;
     const Py_intptr_t rows = n, cols = static_cast<Py_intptr_t>(D);
-    const NewArray obs(F, {rows, cols}), final_obs(F, {rows, cols}), reward(F, {rows}), forward(F, {rows}),
+    const bool next_step = autoreset_ == Autoreset::next_step;
+    const Py_intptr_t final_rows = next_step ? 0 : rows;  // next-step has no final_observation
+    const NewArray obs(F, {rows, cols}), final_obs(F, {final_rows, cols}), reward(F, {rows}), forward(F, {rows}),
         healthy(F, {rows}), ctrl(F, {rows}), x_before(F, {rows}), x_after(F, {rows}), terminated(B, {rows}),
         truncated(B, {rows}), unstable(B, {rows}), ended(B, {rows}), stepped(B, {rows}), elapsed(I, {rows});
     std::vector<int> final_steps(static_cast<std::size_t>(n), 0);  // an ended episode's length
     std::vector<std::uint64_t> reset_seeds(static_cast<std::size_t>(n), 0);  // next-step: the new episodes' seeds
-    const bool next_step = autoreset_ == Autoreset::next_step;
     {
       py::gil_scoped_release release;
       pool_->run(static_cast<std::size_t>(n), [&](std::size_t i, int) {
