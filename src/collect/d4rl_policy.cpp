@@ -176,6 +176,8 @@ DatasetPolicy policy_of_dataset(const data::D4rlDataset& ds) {
   // Where edac's bounds change the policy: the raw log σ clamped to the file's bounds and to
   // edac's differ, at the file's own states.
   p.checked_rows = std::min<std::int64_t>(ds.rows, 2000);
+  if (ds.observations.size() < static_cast<std::size_t>(p.checked_rows) * static_cast<std::size_t>(ds.obs_dim))
+    fail("observations holds " + std::to_string(ds.observations.size()) + " values, fewer than its rows say");
   if (p.checked_rows > 0) {
     const int B = static_cast<int>(p.checked_rows), A = ds.act_dim;
     nn::ActorWorkspace<float> ws(p.actor, B);
@@ -185,7 +187,8 @@ DatasetPolicy policy_of_dataset(const data::D4rlDataset& ds) {
       bool outside = false;
       for (int k = 0; k < A; ++k) {
         const double raw = ws.head[static_cast<std::size_t>(r) * 2 * A + A + k];
-        outside = outside || std::clamp(raw, p.log_std_min, p.log_std_max) != std::clamp(raw, nn::kLogStdMin, nn::kLogStdMax);
+        outside = outside ||
+                  std::clamp(raw, p.log_std_min, p.log_std_max) != std::clamp(raw, nn::kLogStdMin, nn::kLogStdMax);
       }
       p.rows_outside_bounds += outside;
     }
