@@ -82,6 +82,17 @@ TEST(Sweep, OnlySelectsCellsByTheirResolvedConfigOrTheirOwnKeys) {
       << error({"train_seed=0", "train_seed=11"});
   EXPECT_NE(error({"num_critic=10"}).find("did you mean 'num_critics'?"), std::string::npos);
   EXPECT_NE(error({"=1"}).find("expected KEY=VALUE"), std::string::npos);
+  // A learner key its cells' learners do not read selects nothing by its default: config.yaml
+  // keeps cql_alpha's default for EDAC, but EDAC does not use it.
+  EXPECT_NE(error({"cql_alpha=5"}).find("'cql_alpha' is a key no learner of its cells reads (edac, sac-n)"),
+            std::string::npos)
+      << error({"cql_alpha=5"});
+  const auto mixed = sweep::load_sweep(write_sweep("only_learner_keys",
+                                                   "runs: [{preset: edac/halfcheetah-medium}, "
+                                                   "{preset: cql/hopper-medium}]\n"));
+  const std::vector<sweep::Cell> cql = sweep::select_cells(mixed, {"cql_alpha=10"});
+  ASSERT_EQ(cql.size(), 1u);
+  EXPECT_EQ(cql[0].preset, "cql/hopper-medium");
 }
 
 TEST(Sweep, RunIdComesFromTheConfigOnly) {

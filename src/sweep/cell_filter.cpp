@@ -14,11 +14,14 @@ namespace {
 
 using Values = std::map<std::string, std::set<std::string>>;  // key -> the texts a cell has for it
 
-Values cell_values(const Cell& cell) {
+// The keys a cell can be selected by: its config as the run's config.yaml will hold it, less
+// the learner keys its algorithm does not read (config.yaml keeps their defaults, which would
+// let `--only cql_alpha=10` select EDAC cells), and its own text. `resolved`: its config with
+// the defaults resolved.
+Values cell_values(const Cell& cell, const train::TrainConfig& resolved) {
   Values values;
-  train::TrainConfig resolved = cell.config;
-  train::resolve_defaults(resolved);  // as the run's config.yaml will have it
-  for (const auto& [key, text] : train::config_value_texts(train::to_yaml(resolved))) values[key].insert(text);
+  for (const auto& [key, text] : train::config_value_texts(train::to_yaml(resolved, /*only_keys_read=*/true)))
+    values[key].insert(text);
   for (const auto& [key, text] : cell.keys) values[key].insert(text);
   if (!cell.preset.empty()) values["preset"].insert(cell.preset);
   if (!cell.config_file.empty()) values["config"].insert(cell.config_file);
@@ -57,10 +60,14 @@ std::vector<Cell> select_cells(const SweepSpec& spec, const std::vector<std::str
     wanted[f.substr(0, eq)].push_back(f.substr(eq + 1));
   }
   std::vector<Values> values;
-  std::set<std::string> known;
+  std::set<std::string> known, algorithms;  // every config key, read by the cells' learners or not
   for (const Cell& cell : spec.cells) {
-    values.push_back(cell_values(cell));
+    train::TrainConfig resolved = cell.config;
+    train::resolve_defaults(resolved);  // as the run's config.yaml will have it
+    values.push_back(cell_values(cell, resolved));
     for (const auto& [key, texts] : values.back()) known.insert(key);
+    for (const auto& [key, text] : train::config_value_texts(train::to_yaml(resolved))) known.insert(key);
+    algorithms.insert(resolved.algorithm);
   }
   for (const auto& [key, alternatives] : wanted) {
     if (!known.count(key)) {
@@ -76,6 +83,10 @@ std::vector<Cell> select_cells(const SweepSpec& spec, const std::vector<std::str
       for (const Values& v : values)
         if (const auto it = v.find(key); it != v.end())
           for (const std::string& t : it->second) seen.insert(printable(t));
+      if (seen.empty())
+        throw Error("--only " + printable(key) + "=" + printable(a) + " matches no cell of " + spec.path + ": '" +
+                    printable(key) + "' is a key no learner of its cells reads (" +
+                    join({algorithms.begin(), algorithms.end()}) + ")");
       throw Error("--only " + printable(key) + "=" + printable(a) + " matches no cell of " + spec.path +
                   "; its cells have " + printable(key) + " = " + join({seen.begin(), seen.end()}));
     }
