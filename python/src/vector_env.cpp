@@ -205,7 +205,6 @@ class VectorEnv {
     const NewArray obs(F, {rows, cols}), final_obs(F, {final_rows, cols}), reward(F, {rows}), forward(F, {rows}),
         healthy(F, {rows}), ctrl(F, {rows}), x_before(F, {rows}), x_after(F, {rows}), terminated(B, {rows}),
         truncated(B, {rows}), unstable(B, {rows}), ended(B, {rows}), stepped(B, {rows}), elapsed(I, {rows});
-    std::vector<int> final_steps(static_cast<std::size_t>(n), 0);  // an ended episode's length
     std::vector<std::uint64_t> reset_seeds(static_cast<std::size_t>(n), 0);  // next-step: the new episodes' seeds
     {
       py::gil_scoped_release release;
@@ -241,7 +240,6 @@ class VectorEnv {
         } else {
           double* final_row = final_obs.doubles() + i * D;
           if (r.done()) {
-            final_steps[i] = envs_[i]->elapsed_steps();
             std::copy(r.observation.begin(), r.observation.end(), final_row);
             r.observation = envs_[i]->reset(seeds_[i].next(std::nullopt));
           } else {
@@ -301,7 +299,7 @@ class VectorEnv {
       set_item(d, k.x_position, py::float_(x_after.doubles()[i]));
       set_item(d, k.x_velocity, py::float_(forward.doubles()[i]));
       set_item(d, k.unstable, py::bool_(unstable.bools()[i]));
-      set_item(d, k.elapsed_steps, py::int_(final_steps[static_cast<std::size_t>(i)]));
+      set_item(d, k.elapsed_steps, py::int_(elapsed.int64s()[i]));
       final_info[py::int_(i)] = d;
     }
     set_item(info, v.final_info, final_info);

@@ -24,9 +24,7 @@ std::vector<To> transposed(const std::vector<From>& values, std::size_t rows, st
 }
 
 std::string shape_text(const std::vector<std::uint64_t>& shape) {
-  std::string s;
-  for (std::uint64_t d : shape) s += (s.empty() ? "" : ", ") + std::to_string(d);
-  return "(" + s + ")";
+  return io::shape_text(std::vector<std::int64_t>(shape.begin(), shape.end()));
 }
 
 // (rlkit's layer name, edac's tensor name) for the heads.

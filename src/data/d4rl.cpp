@@ -287,7 +287,7 @@ struct Writer {
     array(key, type.get(), type.get(), values.data(), v.size(), 0);
   }
 
-  // A numeric metadata dataset: scalars unchunked (HDF5 cannot chunk them), arrays as the rest.
+  // A numeric metadata dataset, written as float32 or int32.
   void metadata_array(const std::string& key, const MetadataArray& m) const {
     const bool ints = m.type == MetadataArray::Type::int32;
     const hid_t file_type = ints ? H5T_STD_I32LE : H5T_IEEE_F32LE;
@@ -302,10 +302,15 @@ struct Writer {
       float_values.assign(m.values.begin(), m.values.end());
       data = float_values.data();
     }
-    if (!m.shape.empty()) {
+    if (m.shape.empty()) {
+      scalar(key, file_type, mem_type, data);
+    } else {
       array(key, file_type, mem_type, data, m.shape[0], m.shape.size() == 2 ? m.shape[1] : 0);
-      return;
     }
+  }
+
+  // One value, unchunked (HDF5 cannot chunk a scalar): metadata text and numbers.
+  void scalar(const std::string& key, hid_t file_type, hid_t mem_type, const void* data) const {
     Handle space(H5Screate(H5S_SCALAR), H5Sclose);
     Handle lcpl = link_properties();
     Handle dcpl = dataset_properties();
@@ -317,13 +322,8 @@ struct Writer {
     Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
     H5Tset_size(type.get(), std::max<std::size_t>(value.size(), 1));
     H5Tset_strpad(type.get(), H5T_STR_NULLPAD);
-    Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-    Handle lcpl = link_properties();
-    Handle dcpl = dataset_properties();
-    Handle d(H5Dcreate2(file, key.c_str(), type.get(), space.get(), lcpl.get(), dcpl.get(), H5P_DEFAULT), H5Dclose);
-    std::string padded = value.empty() ? std::string(1, '\0') : value;
-    if (!d.ok() || H5Dwrite(d.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, padded.data()) < 0 || d.close() < 0)
-      fail(key);
+    const std::string padded = value.empty() ? std::string(1, '\0') : value;
+    scalar(key, type.get(), type.get(), padded.data());
   }
 };
 
@@ -342,14 +342,10 @@ void check_metadata_keys(const std::string& path, const D4rlDataset& ds) {
     const std::string where = path + ": metadata/" + key;
     require(m.shape.size() <= 2, where + " has " + std::to_string(m.shape.size()) + " dimensions; at most 2 are written");
     std::uint64_t count = 1;
-    std::string shape;
-    for (std::uint64_t d : m.shape) {
-      count *= d;
-      shape += (shape.empty() ? "" : ", ") + std::to_string(d);
-    }
+    for (std::uint64_t d : m.shape) count *= d;
     require(count > 0, where + " has an empty dimension");
-    require(m.values.size() == count, where + " holds " + std::to_string(m.values.size()) + " values; its shape (" +
-                                          shape + ") needs " + std::to_string(count));
+    require(m.values.size() == count, where + " holds " + std::to_string(m.values.size()) + " values; its shape " +
+                                          hdf5::shape_text(m.shape) + " needs " + std::to_string(count));
     for (double v : m.values) {
       const bool ok = m.type == MetadataArray::Type::int32
                           ? v == std::floor(v) && v >= INT32_MIN && v <= INT32_MAX

@@ -85,7 +85,8 @@ struct WriteOptions {
 
 // Writes `dataset` (observations, actions, next_observations, rewards, terminals, timeouts,
 // infos/qpos, infos/qvel, infos/action_log_probs when present, metadata/* text as scalar
-// strings and metadata_arrays as float32 or int32 datasets) to `path`, in HDF5 1.8's checksummed format, through a temporary file that is
+// strings and metadata_arrays as float32 or int32 datasets) to `path`, in HDF5 1.8's
+// checksummed format, through a temporary file that is
 // renamed into place when complete, so an existing file is never left half-written. A failure
 // throws edac::Error naming the key and its cause ("No space left on device").
 void write_d4rl(const std::string& path, const D4rlDataset& dataset, const WriteOptions& options = {});
